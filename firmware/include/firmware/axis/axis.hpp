@@ -1,0 +1,77 @@
+// The axis: its state machine and the 1 kHz tick. The tick runs feedback -> velocity estimate -> PD -> compensator ->
+// limit -> command against a hal::Drive, in bounded time, with no allocation, no I/O of its own and no exceptions.
+// Who calls tick() (a simulation loop, a timer interrupt, a SYNC frame) is the runner's business, not the axis's.
+#pragma once
+
+#include <cstdint>
+
+#include "firmware/axis/control_law.hpp"
+#include "firmware/axis/params.hpp"
+#include "hal/drive.hpp"
+
+namespace firmware::axis {
+
+enum class AxisState : std::uint8_t { disabled = 0, enabled = 1, fault = 2 };
+
+enum class Fault : std::uint8_t {
+  none = 0,
+  feedback_invalid = 1,   // the drive reported no valid sample
+  non_finite_output = 2,  // the law produced NaN/inf (cannot happen with validated parameters; checked anyway)
+};
+
+const char* to_string(AxisState s) noexcept;
+const char* to_string(Fault f) noexcept;
+
+// What the last tick saw and did, for telemetry and tests.
+struct Telemetry {
+  std::uint32_t tick = 0;
+  std::int32_t position_counts = 0;
+  std::int32_t target_counts = 0;
+  float velocity_mps = 0.0F;
+  int v_sign = 0;
+  LawOutput<float> law{};
+};
+
+class Axis {
+ public:
+  explicit Axis(hal::Drive& drive) noexcept;
+
+  // Validates and applies a parameter set; on error nothing changes.
+  ParamError configure(const AxisParams& p) noexcept;
+  [[nodiscard]] const AxisParams& params() const noexcept { return params_; }
+
+  // Closed loop from the next tick, holding the current position. Refused (false) while faulted.
+  bool enable() noexcept;
+  void disable() noexcept;
+  // Fault -> disabled.
+  void clear_fault() noexcept;
+
+  // The position setpoint, rounded to the nearest count (the encoder cannot resolve finer). A target given after
+  // enable() replaces the hold of the current position.
+  ParamError set_target_m(float target_m) noexcept;
+  void set_target_counts(std::int32_t counts) noexcept {
+    target_counts_ = counts;
+    hold_on_next_tick_ = false;
+  }
+
+  void tick() noexcept;
+
+  [[nodiscard]] AxisState state() const noexcept { return state_; }
+  [[nodiscard]] Fault fault() const noexcept { return fault_; }
+  [[nodiscard]] const Telemetry& telemetry() const noexcept { return telemetry_; }
+
+ private:
+  void enter_fault(Fault f) noexcept;
+
+  hal::Drive& drive_;
+  AxisParams params_{};
+  LawConfig<float> law_{};
+  control::VelocityEstimator<float> estimator_{};
+  AxisState state_ = AxisState::disabled;
+  Fault fault_ = Fault::none;
+  bool hold_on_next_tick_ = false;
+  std::int32_t target_counts_ = 0;
+  Telemetry telemetry_{};
+};
+
+}  // namespace firmware::axis

@@ -1,0 +1,62 @@
+#include "firmware/axis/params.hpp"
+
+#include <cmath>
+
+namespace firmware::axis {
+namespace {
+
+bool in_range(float x, float lo, float hi) noexcept { return std::isfinite(x) && x >= lo && x <= hi; }
+
+}  // namespace
+
+const char* to_string(ParamError e) noexcept {
+  switch (e) {
+    case ParamError::ok: return "ok";
+    case ParamError::control_rate: return "control_rate_hz must be finite and in [10, 1e6]";
+    case ParamError::metres_per_count: return "metres_per_count must be finite and in (0, 1e-2]";
+    case ParamError::gains: return "Kp and Kd must be finite and in [0, 1e9]";
+    case ParamError::compensator_kind: return "unknown compensator kind";
+    case ParamError::compensator_value: return "f_o, f_u, f_hat and the Kubo threshold must be finite and in [0, 1e6]";
+    case ParamError::velocity_window: return "velocity window must be in [1, 31] ticks";
+    case ParamError::velocity_zero_band: return "velocity zero band must be finite and non-negative";
+    case ParamError::u_zero_band: return "u zero band must be finite and in [0, 1e6]";
+    case ParamError::torque_limit: return "torque limit must be finite and in (0, 1e6]";
+    case ParamError::target: return "target must be finite and inside the 32-bit count range";
+  }
+  return "unknown error";
+}
+
+ParamError validate(const AxisParams& p) noexcept {
+  if (!in_range(p.control_rate_hz, 10.0F, 1e6F)) return ParamError::control_rate;
+  if (!in_range(p.metres_per_count, 1e-15F, 1e-2F)) return ParamError::metres_per_count;
+  if (!in_range(p.gains.kp, 0.0F, 1e9F) || !in_range(p.gains.kd, 0.0F, 1e9F)) return ParamError::gains;
+  const auto& c = p.compensator;
+  switch (c.kind) {
+    case control::CompensatorKind::none:
+    case control::CompensatorKind::conventional:
+    case control::CompensatorKind::kubo:
+    case control::CompensatorKind::proposed:
+      break;
+    default:
+      return ParamError::compensator_kind;
+  }
+  for (float f : {c.conventional_f_pos, c.conventional_f_neg, c.kubo_threshold_mps, c.fo_pos, c.fo_neg, c.fu_pos,
+                  c.fu_neg}) {
+    if (!in_range(f, 0.0F, 1e6F)) return ParamError::compensator_value;
+  }
+  if (p.velocity.window_ticks < 1 || p.velocity.window_ticks > control::VelocityEstimatorConfig::kMaxWindowTicks) {
+    return ParamError::velocity_window;
+  }
+  if (p.velocity.zero_band_counts < 0 || p.velocity.zero_band_counts > 1000000 ||
+      !in_range(p.velocity_zero_band_mps, 0.0F, 1e6F)) {
+    return ParamError::velocity_zero_band;
+  }
+  if (p.velocity_source != VelocitySource::encoder_difference && p.velocity_source != VelocitySource::drive) {
+    return ParamError::velocity_zero_band;
+  }
+  if (!in_range(p.u_zero_band, 0.0F, 1e6F)) return ParamError::u_zero_band;
+  if (!in_range(p.torque_limit, 1e-9F, 1e6F)) return ParamError::torque_limit;
+  return ParamError::ok;
+}
+
+}  // namespace firmware::axis

@@ -1,0 +1,33 @@
+// Closed loop (firmware + plant): the integration step of the plant does not change the result. The firmware sees
+// integer counts, so a difference would show as a count flipping at some tick and the runs parting ways.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "paper_cases.hpp"
+#include "scenario.hpp"
+
+using namespace axis_sim;
+
+TEST_CASE("closed loop: the same scenario at two integration steps agrees to well under one count",
+          "[plant][step-independence]") {
+  for (const char* sensor : {"encoder", "ideal"}) {
+    SimConfig base;
+    base.sensor = sensor;
+    base.control_rate_hz = std::string(sensor) == "ideal" ? 10000.0 : 1000.0;
+    base.duration_s = 1.0;
+    for (const auto& pc : paper_cases(base)) {
+      SimConfig coarse = pc.cfg, fine = pc.cfg;
+      coarse.plant.max_step_s = 1.0 / base.control_rate_hz;  // one step per tick
+      fine.plant.max_step_s = 1e-6;
+      Series a, b;
+      const Metrics ma = run_case(coarse, &a);
+      const Metrics mb = run_case(fine, &b);
+      double worst = 0.0;
+      for (std::size_t i = 0; i < a.y.size(); ++i) worst = std::max(worst, std::fabs(a.y[i] - b.y[i]));
+      INFO(pc.name << " sensor " << sensor << ": max |dy| = " << worst << " m");
+      CHECK(worst < 0.01e-6);  // a hundredth of a count
+      CHECK(ma.limit_cycle == mb.limit_cycle);
+      CHECK(ma.velocity_reversals == mb.velocity_reversals);
+    }
+  }
+}

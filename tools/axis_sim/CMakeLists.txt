@@ -1,0 +1,14 @@
+# The scenario library (also used by tests and benchmarks) and the axis-sim command.
+add_library(axis_sim_lib STATIC
+  metrics.cpp
+  options.cpp
+  paper_cases.cpp
+  report.cpp
+  scenario.cpp
+  sim_config.cpp)
+target_include_directories(axis_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(axis_sim_lib PUBLIC axis_firmware axis_sim_hal)
+
+add_executable(axis-sim main.cpp)
+target_link_libraries(axis-sim PRIVATE axis_sim_lib)
+target_compile_definitions(axis-sim PRIVATE AXIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,255 @@
+#include "options.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+namespace axis_sim {
+namespace {
+
+struct Param {
+  const char* name;
+  const char* unit;
+  const char* help;
+  std::function<std::string(SimConfig&, const std::string&)> set;
+  std::function<std::string(const SimConfig&)> get;
+};
+
+std::string fmt(double x) {
+  std::ostringstream s;
+  s.precision(10);
+  s << x;
+  return s.str();
+}
+
+bool parse_double(const std::string& s, double& out) {
+  const char* b = s.data();
+  const char* e = b + s.size();
+  auto r = std::from_chars(b, e, out);
+  return r.ec == std::errc{} && r.ptr == e && std::isfinite(out);
+}
+
+// A numeric parameter bound to one or more fields (a symmetric name like "fs" sets both directions).
+Param num(const char* name, const char* unit, const char* help, std::vector<double SimConfig::*> fields) {
+  return {name, unit, help,
+          [fields](SimConfig& c, const std::string& v) -> std::string {
+            double x = 0;
+            if (!parse_double(v, x)) return "not a finite number: '" + v + "'";
+            for (auto f : fields) c.*f = x;
+            return {};
+          },
+          [fields](const SimConfig& c) { return fmt(c.*fields.front()); }};
+}
+
+template <typename Get>
+Param numref(const char* name, const char* unit, const char* help, Get field) {
+  return {name, unit, help,
+          [field](SimConfig& c, const std::string& v) -> std::string {
+            double x = 0;
+            if (!parse_double(v, x)) return "not a finite number: '" + v + "'";
+            for (double* f : field(c)) *f = x;
+            return {};
+          },
+          [field](const SimConfig& c) { return fmt(*field(const_cast<SimConfig&>(c)).front()); }};
+}
+
+Param integer(const char* name, const char* unit, const char* help, int SimConfig::*field) {
+  return {name, unit, help,
+          [field](SimConfig& c, const std::string& v) -> std::string {
+            int x = 0;
+            auto r = std::from_chars(v.data(), v.data() + v.size(), x);
+            if (r.ec != std::errc{} || r.ptr != v.data() + v.size()) return "not an integer: '" + v + "'";
+            c.*field = x;
+            return {};
+          },
+          [field](const SimConfig& c) { return std::to_string(c.*field); }};
+}
+
+Param word(const char* name, const char* unit, const char* help, std::string SimConfig::*field) {
+  return {name, unit, help,
+          [field](SimConfig& c, const std::string& v) -> std::string {
+            c.*field = v;
+            return {};
+          },
+          [field](const SimConfig& c) { return c.*field; }};
+}
+
+using V = std::vector<double*>;
+
+const std::vector<Param>& table() {
+  static const std::vector<Param> t = {
+      // Plant, Eq. (22) with the corrected A, and its friction.
+      numref("J", "kg", "inertia (moving mass)", [](SimConfig& c) { return V{&c.plant.J_kg}; }),
+      numref("B", "kg/s", "viscous damping", [](SimConfig& c) { return V{&c.plant.B_Nspm}; }),
+      numref("Kt", "N/unit", "force per command unit", [](SimConfig& c) { return V{&c.plant.Kt}; }),
+      numref("fs", "N", "static (break-away) friction, both directions",
+             [](SimConfig& c) { return V{&c.plant.friction.fs_pos_N, &c.plant.friction.fs_neg_N}; }),
+      numref("fs-pos", "N", "static friction, motion in +x", [](SimConfig& c) { return V{&c.plant.friction.fs_pos_N}; }),
+      numref("fs-neg", "N", "static friction, motion in -x", [](SimConfig& c) { return V{&c.plant.friction.fs_neg_N}; }),
+      numref("fc", "N", "Coulomb friction, both directions",
+             [](SimConfig& c) { return V{&c.plant.friction.fc_pos_N, &c.plant.friction.fc_neg_N}; }),
+      numref("fc-pos", "N", "Coulomb friction, motion in +x", [](SimConfig& c) { return V{&c.plant.friction.fc_pos_N}; }),
+      numref("fc-neg", "N", "Coulomb friction, motion in -x", [](SimConfig& c) { return V{&c.plant.friction.fc_neg_N}; }),
+      numref("stribeck-velocity", "m/s", "Stribeck velocity vs of F(v) = fc + (fs - fc)*exp(-(v/vs)^2)",
+             [](SimConfig& c) { return V{&c.plant.friction.stribeck_velocity_mps}; }),
+      numref("friction-position-ripple", "1", "relative friction ripple over position (0: none)",
+             [](SimConfig& c) { return V{&c.plant.friction.position_ripple}; }),
+      numref("friction-position-period", "m", "period of the position ripple",
+             [](SimConfig& c) { return V{&c.plant.friction.position_period_m}; }),
+      numref("friction-time-variation", "1", "relative slow friction variation over time (0: none)",
+             [](SimConfig& c) { return V{&c.plant.friction.time_variation}; }),
+      numref("friction-time-period", "s", "period of the time variation",
+             [](SimConfig& c) { return V{&c.plant.friction.time_period_s}; }),
+      numref("sim-step", "s", "largest integration step of the plant (results do not depend on it)",
+             [](SimConfig& c) { return V{&c.plant.max_step_s}; }),
+      // Sensor and drive.
+      word("sensor", "", "encoder (counts, velocity estimated from them) | ideal (true position and velocity)",
+           &SimConfig::sensor),
+      num("encoder-resolution", "m/count", "encoder resolution (also the count of the metrics)",
+          {&SimConfig::encoder_resolution_m}),
+      num("torque-limit", "N", "clamp on |u_c| (drive and firmware)", {&SimConfig::torque_limit}),
+      // Controller.
+      num("control-rate", "Hz", "rate of the firmware tick", {&SimConfig::control_rate_hz}),
+      num("Kp", "N/m", "proportional gain, Eq. (11)", {&SimConfig::kp}),
+      num("Kd", "N*s/m", "derivative gain, Eq. (11)", {&SimConfig::kd}),
+      word("compensator", "", "none | exact (simulator oracle) | conventional (Eq. 1) | kubo | proposed (Eq. 4)",
+           &SimConfig::compensator),
+      num("f-hat", "N", "conventional/Kubo friction estimate, both directions",
+          {&SimConfig::f_hat_pos, &SimConfig::f_hat_neg}),
+      num("f-hat-pos", "N", "conventional/Kubo estimate, +x", {&SimConfig::f_hat_pos}),
+      num("f-hat-neg", "N", "conventional/Kubo estimate, -x", {&SimConfig::f_hat_neg}),
+      num("fo", "N", "Eq. (4) over-compensation f_o, both directions", {&SimConfig::fo_pos, &SimConfig::fo_neg}),
+      num("fo-pos", "N", "Eq. (4) f_o+", {&SimConfig::fo_pos}),
+      num("fo-neg", "N", "Eq. (4) f_o-", {&SimConfig::fo_neg}),
+      num("fu", "N", "Eq. (4) under-compensation f_u, both directions", {&SimConfig::fu_pos, &SimConfig::fu_neg}),
+      num("fu-pos", "N", "Eq. (4) f_u+", {&SimConfig::fu_pos}),
+      num("fu-neg", "N", "Eq. (4) f_u-", {&SimConfig::fu_neg}),
+      num("kubo-threshold", "m/s", "Kubo: below this speed use the sign of u", {&SimConfig::kubo_threshold_mps}),
+      integer("velocity-window", "ticks", "velocity = count difference over this many ticks (1..31)",
+              &SimConfig::velocity_window_ticks),
+      integer("velocity-zero-band", "counts", "a count change of at most this over the window means v = 0",
+              &SimConfig::velocity_zero_band_counts),
+      num("u-zero-band", "N", "|u| at most this means u = 0", {&SimConfig::u_zero_band}),
+      // Scenario.
+      num("step", "m", "reference step from rest at 0", {&SimConfig::step_m}),
+      num("duration", "s", "simulated time per case", {&SimConfig::duration_s}),
+  };
+  return t;
+}
+
+const Param* find(const std::string& name) {
+  for (const auto& p : table()) {
+    if (name == p.name) return &p;
+  }
+  return nullptr;
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+std::string read_param_file(const std::string& path, Options& o) {
+  std::ifstream in(path);
+  if (!in) return "cannot open parameter file '" + path + "'";
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
+    line = trim(line);
+    if (line.empty()) continue;
+    auto sep = line.find('=');
+    if (sep == std::string::npos) sep = line.find_first_of(" \t");
+    if (sep == std::string::npos) return path + ":" + std::to_string(n) + ": expected 'name = value'";
+    const std::string name = trim(line.substr(0, sep));
+    const std::string value = trim(line.substr(sep + 1));
+    if (auto err = set_parameter(o.cfg, name, value); !err.empty()) {
+      return path + ":" + std::to_string(n) + ": " + err;
+    }
+    o.explicitly_set.push_back(name);
+  }
+  return {};
+}
+
+}  // namespace
+
+std::string set_parameter(SimConfig& cfg, const std::string& name, const std::string& value) {
+  const Param* p = find(name);
+  if (!p) return "unknown parameter '" + name + "' (see axis-sim --help)";
+  if (auto err = p->set(cfg, value); !err.empty()) return name + ": " + err;
+  return {};
+}
+
+std::string parse_options(int argc, char** argv, int first, Options& out) {
+  // First pass: the parameter file, so that flags override it wherever they stand.
+  for (int i = first; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--params" && i + 1 < argc) {
+      if (auto err = read_param_file(argv[i + 1], out); !err.empty()) return err;
+    } else if (a.rfind("--params=", 0) == 0) {
+      if (auto err = read_param_file(a.substr(9), out); !err.empty()) return err;
+    }
+  }
+  for (int i = first; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a.rfind("--", 0) != 0) return "unexpected argument '" + a + "'";
+    std::string name = a.substr(2);
+    std::string value;
+    bool has_value = false;
+    if (auto eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name.resize(eq);
+      has_value = true;
+    }
+    if (name == "json") {
+      out.json = true;
+      continue;
+    }
+    if (!has_value) {
+      if (i + 1 >= argc) return "option --" + name + " needs a value";
+      value = argv[++i];
+    }
+    if (name == "params") continue;  // read in the first pass
+    if (name == "csv") {
+      out.csv_dir = value;
+      continue;
+    }
+    if (name == "plot") {
+      out.plot_dir = value;
+      continue;
+    }
+    if (auto err = set_parameter(out.cfg, name, value); !err.empty()) return err;
+    out.explicitly_set.push_back(name);
+  }
+  return {};
+}
+
+std::string parameter_help() {
+  std::ostringstream s;
+  const SimConfig defaults;
+  for (const auto& p : table()) {
+    std::string left = std::string("  --") + p.name + " " + (p.unit[0] ? p.unit : "WORD");
+    if (left.size() < 36) left.resize(36, ' ');
+    s << left << p.help << " [default " << p.get(defaults) << "]\n";
+  }
+  return s.str();
+}
+
+std::string dump_parameters(const SimConfig& cfg) {
+  std::ostringstream s;
+  for (const auto& p : table()) {
+    if (std::string(p.name) == "fs" || std::string(p.name) == "fc" || std::string(p.name) == "f-hat" ||
+        std::string(p.name) == "fo" || std::string(p.name) == "fu") {
+      continue;  // the per-direction names carry the values
+    }
+    s << p.name << " = " << p.get(cfg) << "\n";
+  }
+  return s.str();
+}
+
+}  // namespace axis_sim

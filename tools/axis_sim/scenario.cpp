@@ -1,0 +1,68 @@
+#include "scenario.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "firmware/axis/axis.hpp"
+#include "sim_hal/sim_drive.hpp"
+
+namespace axis_sim {
+
+Metrics run_case(const SimConfig& cfg, Series* series) {
+  if (const std::string err = check(cfg); !err.empty()) throw std::invalid_argument(err);
+  const bool exact = cfg.compensator == "exact";
+  const bool ideal = cfg.sensor == "ideal";
+
+  sim_hal::PlantParams pp = cfg.plant;
+  pp.friction_enabled = pp.friction_enabled && !exact;  // the exact-compensation oracle: no net friction
+  sim_hal::Plant plant(pp);
+  sim_hal::SimDriveParams dp;
+  dp.metres_per_count = ideal ? cfg.ideal_resolution_m : cfg.encoder_resolution_m;
+  dp.torque_limit = cfg.torque_limit;
+  dp.report_velocity = ideal;
+  sim_hal::SimDrive drive(plant, dp);
+
+  firmware::axis::Axis axis(drive);
+  if (axis.configure(to_axis_params(cfg)) != firmware::axis::ParamError::ok) {
+    throw std::invalid_argument("firmware refused the parameters");
+  }
+  axis.enable();
+  if (axis.set_target_m(static_cast<float>(cfg.step_m)) != firmware::axis::ParamError::ok) {
+    throw std::invalid_argument("firmware refused the target");
+  }
+
+  const double dt = 1.0 / cfg.control_rate_hz;
+  const auto n = static_cast<std::size_t>(std::llround(cfg.duration_s * cfg.control_rate_hz));
+  std::vector<double> t, y, v;
+  t.reserve(n + 1);
+  y.reserve(n + 1);
+  v.reserve(n + 1);
+  if (series) *series = {};
+  // n + 1 samples: tick k at t_k = k*dt, the plant then advances to t_{k+1}; the last tick is only observed.
+  for (std::size_t k = 0; k <= n; ++k) {
+    const sim_hal::PlantState& s = plant.state();
+    const double tk = static_cast<double>(k) * dt;
+    t.push_back(tk);
+    y.push_back(s.x_m);
+    v.push_back(s.v_mps);
+    axis.tick();
+    if (series) {
+      const auto& law = axis.telemetry().law;
+      double uf = law.u_f;
+      if (exact) {  // report the friction the oracle cancels: sgn(v)*F(|v|), 0 at rest
+        const int d = s.v_mps > 0.0 ? 1 : (s.v_mps < 0.0 ? -1 : 0);
+        uf = d == 0 ? 0.0 : d * plant.sliding_friction_N(d, std::fabs(s.v_mps));
+      }
+      series->t.push_back(tk);
+      series->y.push_back(s.x_m);
+      series->v.push_back(s.v_mps);
+      series->u.push_back(law.u);
+      series->u_f.push_back(uf);
+      series->u_c.push_back(exact ? law.u + uf : law.u_c);
+    }
+    if (k < n) drive.advance(dt);
+  }
+  return compute_metrics(t, y, v, cfg.step_m, cfg.encoder_resolution_m);
+}
+
+}  // namespace axis_sim

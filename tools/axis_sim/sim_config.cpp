@@ -1,0 +1,70 @@
+#include "sim_config.hpp"
+
+#include <cmath>
+
+namespace axis_sim {
+namespace {
+
+bool finite_in(double x, double lo, double hi) { return std::isfinite(x) && x >= lo && x <= hi; }
+
+}  // namespace
+
+std::string check(const SimConfig& c) {
+  const auto& p = c.plant;
+  const auto& f = p.friction;
+  if (!finite_in(p.J_kg, 1e-9, 1e9)) return "J must be in (0, 1e9] kg";
+  if (!finite_in(p.B_Nspm, 0.0, 1e9)) return "B must be in [0, 1e9] kg/s";
+  if (!finite_in(p.Kt, 1e-9, 1e9)) return "Kt must be in (0, 1e9]";
+  if (!finite_in(f.fc_pos_N, 0.0, 1e6) || !finite_in(f.fc_neg_N, 0.0, 1e6)) return "fc must be in [0, 1e6] N";
+  if (!finite_in(f.fs_pos_N, f.fc_pos_N, 1e6)) return "fs-pos must be >= fc-pos (and <= 1e6 N)";
+  if (!finite_in(f.fs_neg_N, f.fc_neg_N, 1e6)) return "fs-neg must be >= fc-neg (and <= 1e6 N)";
+  if (!finite_in(f.stribeck_velocity_mps, 1e-9, 10.0)) return "stribeck-velocity must be in (0, 10] m/s";
+  if (!finite_in(f.position_ripple, 0.0, 0.9)) return "friction-position-ripple must be in [0, 0.9]";
+  if (!finite_in(f.position_period_m, 1e-9, 10.0)) return "friction-position-period must be in (0, 10] m";
+  if (!finite_in(f.time_variation, 0.0, 0.9)) return "friction-time-variation must be in [0, 0.9]";
+  if (!finite_in(f.time_period_s, 1e-3, 1e9)) return "friction-time-period must be in [1e-3, 1e9] s";
+  if (c.sensor != "encoder" && c.sensor != "ideal") return "sensor must be encoder or ideal";
+  if (!finite_in(c.encoder_resolution_m, 1e-9, 1e-3)) return "encoder-resolution must be in [1e-9, 1e-3] m";
+  if (!finite_in(c.torque_limit, 1e-6, 1e6)) return "torque-limit must be in (0, 1e6] N";
+  if (!finite_in(c.control_rate_hz, 10.0, 1e6)) return "control-rate must be in [10, 1e6] Hz";
+  if (!finite_in(p.max_step_s, 1e-9, 1.0 / c.control_rate_hz)) return "sim-step must be in [1e-9 s, one control period]";
+  if (c.compensator != "none" && c.compensator != "exact" && c.compensator != "conventional" &&
+      c.compensator != "kubo" && c.compensator != "proposed") {
+    return "compensator must be none, exact, conventional, kubo or proposed";
+  }
+  if (!finite_in(c.step_m, -1.0, 1.0)) return "step must be in [-1, 1] m";
+  if (!finite_in(c.duration_s, 0.6, 3600.0)) return "duration must be in [0.6, 3600] s (metrics use the last 0.5 s)";
+  const double range_m = c.sensor == "ideal" ? c.ideal_resolution_m * 2e9 : c.encoder_resolution_m * 2e9;
+  if (std::fabs(c.step_m) * 1.5 > range_m) return "step too large for the 32-bit position count";
+  const auto e = firmware::axis::validate(to_axis_params(c));
+  if (e != firmware::axis::ParamError::ok) return firmware::axis::to_string(e);
+  return {};
+}
+
+firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
+  using firmware::control::CompensatorKind;
+  firmware::axis::AxisParams a;
+  a.control_rate_hz = static_cast<float>(c.control_rate_hz);
+  const bool ideal = c.sensor == "ideal";
+  a.metres_per_count = static_cast<float>(ideal ? c.ideal_resolution_m : c.encoder_resolution_m);
+  a.velocity_source = ideal ? firmware::axis::VelocitySource::drive : firmware::axis::VelocitySource::encoder_difference;
+  a.gains = {static_cast<float>(c.kp), static_cast<float>(c.kd)};
+  auto& k = a.compensator;
+  if (c.compensator == "conventional") k.kind = CompensatorKind::conventional;
+  if (c.compensator == "kubo") k.kind = CompensatorKind::kubo;
+  if (c.compensator == "proposed") k.kind = CompensatorKind::proposed;
+  k.conventional_f_pos = static_cast<float>(c.f_hat_pos);
+  k.conventional_f_neg = static_cast<float>(c.f_hat_neg);
+  k.kubo_threshold_mps = static_cast<float>(c.kubo_threshold_mps);
+  k.fo_pos = static_cast<float>(c.fo_pos);
+  k.fo_neg = static_cast<float>(c.fo_neg);
+  k.fu_pos = static_cast<float>(c.fu_pos);
+  k.fu_neg = static_cast<float>(c.fu_neg);
+  a.velocity.window_ticks = c.velocity_window_ticks;
+  a.velocity.zero_band_counts = c.velocity_zero_band_counts;
+  a.u_zero_band = static_cast<float>(c.u_zero_band);
+  a.torque_limit = static_cast<float>(c.torque_limit);
+  return a;
+}
+
+}  // namespace axis_sim

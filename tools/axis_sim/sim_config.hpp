@@ -1,0 +1,45 @@
+// Everything one simulated run needs: plant, sensor, drive, controller and scenario, in SI units. Every field is a
+// named parameter of axis-sim (see options.cpp for the names, units and help text).
+#pragma once
+
+#include <string>
+
+#include "firmware/axis/params.hpp"
+#include "sim_hal/plant.hpp"
+
+namespace axis_sim {
+
+struct SimConfig {
+  sim_hal::PlantParams plant{};
+  // Sensor and drive.
+  std::string sensor = "encoder";      // encoder | ideal (true position and velocity, as in the paper's simulation)
+  double encoder_resolution_m = 1e-6;  // m per count; also the "count" of the metrics in both sensor modes
+  double ideal_resolution_m = 1e-9;    // the ideal sensor's position quantum (far below the encoder's)
+  double torque_limit = 100.0;         // N (command units with Kt = 1): drive and firmware clamp
+  // Controller.
+  double control_rate_hz = 1000.0;
+  double kp = 2.825e4;
+  double kd = 474.0;
+  std::string compensator = "proposed";  // none | exact | conventional | kubo | proposed
+  double f_hat_pos = 10.0;               // conventional and Kubo estimate, N
+  double f_hat_neg = 10.0;
+  double fo_pos = 19.5;  // Eq. (4), N
+  double fo_neg = 19.5;
+  double fu_pos = 5.0;
+  double fu_neg = 5.0;
+  double kubo_threshold_mps = 1e-3;
+  int velocity_window_ticks = 1;
+  int velocity_zero_band_counts = 0;
+  double u_zero_band = 0.0;
+  // Scenario: a step from rest at 0.
+  double step_m = 1e-3;
+  double duration_s = 2.0;
+};
+
+// Empty when the configuration is usable, else a message naming the parameter and the rule it breaks.
+std::string check(const SimConfig& c);
+
+// The firmware's parameter set for this configuration (compensator "exact" maps to none: the plant cancels friction).
+firmware::axis::AxisParams to_axis_params(const SimConfig& c);
+
+}  // namespace axis_sim

@@ -1,0 +1,32 @@
+# Installs Debian packages that are missing, idempotently: nothing is fetched when all are present.
+# usage: . tools/lib/deps.sh; ensure_packages pkg...
+ensure_packages() {
+  local missing=()
+  local p
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  echo "== installing: ${missing[*]}"
+  local sudo=""
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "error: need root (or sudo) to install: ${missing[*]}" >&2; return 1; }
+    sudo=sudo
+  fi
+  $sudo apt-get update -q >/dev/null
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+# The packages every build needs.
+BUILD_PACKAGES=(g++ make cmake catch2 libeigen3-dev python3 python3-matplotlib)
+# What the whole test suite needs on top: the Cortex-M4F cross compiler, valgrind (callgrind benchmark), clang-format.
+TEST_PACKAGES=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev valgrind clang-format)
+
+jobs() { nproc 2>/dev/null || echo 2; }
+
+# Configures and builds a CMake preset (incremental when already configured).
+build_preset() {
+  local preset=$1
+  cmake --preset "$preset" >/dev/null
+  cmake --build --preset "$preset" -j "$(jobs)"
+}
