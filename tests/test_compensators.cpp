@@ -37,7 +37,9 @@ TEST_CASE("proposed law realises Table 1: OC/UC per sign of u and v", "[compensa
   const ProposedCompensator<float> p{19.5F, 19.5F, 5.0F, 5.0F};
   const float fs = 13.0F, fc = 10.0F;
   auto oc = [&](float uf, int dir) { return uf * static_cast<float>(dir) >= fs; };
-  auto uc = [&](float uf, int dir) { return uf * static_cast<float>(dir) >= 0.0F && uf * static_cast<float>(dir) <= fc; };
+  auto uc = [&](float uf, int dir) {
+    return uf * static_cast<float>(dir) >= 0.0F && uf * static_cast<float>(dir) <= fc;
+  };
   // v > 0: u < 0 UC, u = 0 UC (or OC), u > 0 OC (direction of the friction being compensated: +x)
   CHECK(uc(p(in(-1, +1)), +1));
   CHECK(uc(p(in(0, +1)), +1));
@@ -52,7 +54,7 @@ TEST_CASE("proposed law realises Table 1: OC/UC per sign of u and v", "[compensa
   CHECK(uc(p(in(+1, -1)), -1));
 }
 
-TEST_CASE("proposed law keeps the friction block in the sector [1, inf) against the true friction",
+TEST_CASE("proposed law keeps the friction block in the sector 1..inf against the true friction",
           "[compensator][sector]") {
   // Net input u_n = u + u_f - F, with F the friction the plant applies: while sliding -sgn(v)*F(|v|) with
   // fc <= F <= fs; at rest the mass moves only if |u + u_f| > fs. The sector [1, inf) means u_n/u >= 1 while sliding.

@@ -44,7 +44,7 @@ TEST_CASE("metrics: a limit cycle needs 4 reversals and 2 counts peak-to-peak in
     }
     return compute_metrics(t, y, v, 1e-3, 1e-6);
   };
-  CHECK(run(5e-6, 10).limit_cycle);         // 10 reversals, 10 counts p-p
+  CHECK(run(5e-6, 10).limit_cycle);          // 10 reversals, 10 counts p-p
   CHECK_FALSE(run(0.4e-6, 10).limit_cycle);  // 0.8 counts p-p: quantisation dither, not a limit cycle
   CHECK_FALSE(run(5e-6, 3).limit_cycle);     // 3 reversals in 0.5 s
   CHECK(run(5e-6, 10).velocity_reversals == 10);

@@ -19,8 +19,7 @@ std::string parse(std::vector<std::string> args, Options& o) {
 
 TEST_CASE("options: every documented parameter can be set by flag and by file", "[options]") {
   Options o;
-  REQUIRE(parse({"--J", "3.5", "--fs-pos=14", "--fc", "9", "--compensator", "kubo", "--velocity-window", "4",
-                 "--json"},
+  REQUIRE(parse({"--J", "3.5", "--fs-pos=14", "--fc", "9", "--compensator", "kubo", "--velocity-window", "4", "--json"},
                 o) == "");
   CHECK(o.cfg.plant.J_kg == 3.5);
   CHECK(o.cfg.plant.friction.fs_pos_N == 14.0);

@@ -63,8 +63,8 @@ TEST_CASE("undercompensation sticks short of the target within Eq. (2)'s bound",
           const double bound = (c.plant.friction.fs_pos_N - f) / c.kp + (c.sensor == "encoder" ? kCount : 0.0);
           INFO(name << " sensor " << c.sensor << " step " << step << " f " << f << " e_ss " << m.final_error_m);
           CHECK(std::fabs(m.final_error_m) <= bound);
-          CHECK(std::fabs(m.final_error_m) > 2 * kCount);      // it does stick short: a real steady-state error
-          CHECK(m.final_error_m * step < 0.0);                  // short of the target, not past it
+          CHECK(std::fabs(m.final_error_m) > 2 * kCount);  // it does stick short: a real steady-state error
+          CHECK(m.final_error_m * step < 0.0);             // short of the target, not past it
           CHECK(m.overshoot_m == 0.0);
           CHECK_FALSE(m.limit_cycle);
         }
@@ -73,8 +73,7 @@ TEST_CASE("undercompensation sticks short of the target within Eq. (2)'s bound",
   }
 }
 
-TEST_CASE("the proposed law has neither overshoot nor steady-state error in the paper's setting",
-          "[paper][proposed]") {
+TEST_CASE("the proposed law has neither overshoot nor steady-state error in the paper's setting", "[paper][proposed]") {
   // Tolerance: 2 nm, twice the ideal sensor's quantum. The law kicks at any non-zero error (Eq. 4 row 1 / 5), so
   // the only rest point is the target count itself.
   for (double step : {1e-3, -1e-3, 0.2e-3, 5e-3}) {

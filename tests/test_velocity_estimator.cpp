@@ -32,8 +32,8 @@ TEST_CASE("velocity estimator: backward difference and the sampled meaning of v 
   SECTION("window 4, band 1: differences over 4 ticks, one count of motion still counts as rest") {
     e.configure({4, 1}, 1e-6F * 1000.0F);
     e.update(0);
-    CHECK(e.update(1).sign == 0);   // 1 count over the window: rest
-    CHECK(e.update(2).sign == 1);   // 2 counts
+    CHECK(e.update(1).sign == 0);  // 1 count over the window: rest
+    CHECK(e.update(2).sign == 1);  // 2 counts
     CHECK(e.update(3).velocity_mps == Approx(3e-3 / 4));
     CHECK(e.update(4).velocity_mps == Approx(4e-3 / 4));
     CHECK(e.update(5).velocity_mps == Approx(4e-3 / 4));  // 5 - 1

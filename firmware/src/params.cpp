@@ -35,13 +35,11 @@ ParamError validate(const AxisParams& p) noexcept {
     case control::CompensatorKind::none:
     case control::CompensatorKind::conventional:
     case control::CompensatorKind::kubo:
-    case control::CompensatorKind::proposed:
-      break;
-    default:
-      return ParamError::compensator_kind;
+    case control::CompensatorKind::proposed: break;
+    default: return ParamError::compensator_kind;
   }
-  for (float f : {c.conventional_f_pos, c.conventional_f_neg, c.kubo_threshold_mps, c.fo_pos, c.fo_neg, c.fu_pos,
-                  c.fu_neg}) {
+  for (float f :
+       {c.conventional_f_pos, c.conventional_f_neg, c.kubo_threshold_mps, c.fo_pos, c.fo_neg, c.fu_pos, c.fu_neg}) {
     if (!in_range(f, 0.0F, 1e6F)) return ParamError::compensator_value;
   }
   if (p.velocity.window_ticks < 1 || p.velocity.window_ticks > control::VelocityEstimatorConfig::kMaxWindowTicks) {

@@ -56,7 +56,11 @@ int plot(const std::string& csv_dir, const std::string& plot_dir, const std::vec
          const SimConfig& cfg) {
   const char* env = std::getenv("AXIS_PLOT_SCRIPT");
   const std::string script = env ? env : std::string(AXIS_SOURCE_DIR) + "/tools/plot/paper_figures.py";
-  std::string cmd = "python3 '" + script + "' --csv-dir '" + csv_dir + "' --out-dir '" + plot_dir + "' --title '" +
+  // Debian's interpreter, where python3-matplotlib lives, even when another python3 comes first on PATH.
+  const char* py_env = std::getenv("AXIS_PYTHON");
+  const std::string python =
+      py_env ? py_env : (std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3");
+  std::string cmd = python + " '" + script + "' --csv-dir '" + csv_dir + "' --out-dir '" + plot_dir + "' --title '" +
                     cfg.sensor + " sensor, " + std::to_string(static_cast<long>(cfg.control_rate_hz)) +
                     " Hz' --count " + std::to_string(cfg.encoder_resolution_m) + " --step " +
                     std::to_string(cfg.step_m);
@@ -71,8 +75,7 @@ int plot(const std::string& csv_dir, const std::string& plot_dir, const std::vec
 int run(const Options& o, std::vector<std::pair<std::string, SimConfig>> cases, bool paper) {
   std::vector<CaseReport> reports;
   const bool want_series = !o.csv_dir.empty() || !o.plot_dir.empty();
-  const std::string csv_dir =
-      !o.csv_dir.empty() ? o.csv_dir : (want_series ? o.plot_dir + "/csv" : std::string());
+  const std::string csv_dir = !o.csv_dir.empty() ? o.csv_dir : (want_series ? o.plot_dir + "/csv" : std::string());
   for (auto& [name, cfg] : cases) {
     Series s;
     CaseReport r{name, cfg.compensator, {}};

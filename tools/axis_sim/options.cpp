@@ -85,13 +85,21 @@ const std::vector<Param>& table() {
       numref("B", "kg/s", "viscous damping", [](SimConfig& c) { return V{&c.plant.B_Nspm}; }),
       numref("Kt", "N/unit", "force per command unit", [](SimConfig& c) { return V{&c.plant.Kt}; }),
       numref("fs", "N", "static (break-away) friction, both directions",
-             [](SimConfig& c) { return V{&c.plant.friction.fs_pos_N, &c.plant.friction.fs_neg_N}; }),
-      numref("fs-pos", "N", "static friction, motion in +x", [](SimConfig& c) { return V{&c.plant.friction.fs_pos_N}; }),
-      numref("fs-neg", "N", "static friction, motion in -x", [](SimConfig& c) { return V{&c.plant.friction.fs_neg_N}; }),
+             [](SimConfig& c) {
+               return V{&c.plant.friction.fs_pos_N, &c.plant.friction.fs_neg_N};
+             }),
+      numref("fs-pos", "N", "static friction, motion in +x",
+             [](SimConfig& c) { return V{&c.plant.friction.fs_pos_N}; }),
+      numref("fs-neg", "N", "static friction, motion in -x",
+             [](SimConfig& c) { return V{&c.plant.friction.fs_neg_N}; }),
       numref("fc", "N", "Coulomb friction, both directions",
-             [](SimConfig& c) { return V{&c.plant.friction.fc_pos_N, &c.plant.friction.fc_neg_N}; }),
-      numref("fc-pos", "N", "Coulomb friction, motion in +x", [](SimConfig& c) { return V{&c.plant.friction.fc_pos_N}; }),
-      numref("fc-neg", "N", "Coulomb friction, motion in -x", [](SimConfig& c) { return V{&c.plant.friction.fc_neg_N}; }),
+             [](SimConfig& c) {
+               return V{&c.plant.friction.fc_pos_N, &c.plant.friction.fc_neg_N};
+             }),
+      numref("fc-pos", "N", "Coulomb friction, motion in +x",
+             [](SimConfig& c) { return V{&c.plant.friction.fc_pos_N}; }),
+      numref("fc-neg", "N", "Coulomb friction, motion in -x",
+             [](SimConfig& c) { return V{&c.plant.friction.fc_neg_N}; }),
       numref("stribeck-velocity", "m/s", "Stribeck velocity vs of F(v) = fc + (fs - fc)*exp(-(v/vs)^2)",
              [](SimConfig& c) { return V{&c.plant.friction.stribeck_velocity_mps}; }),
       numref("friction-position-ripple", "1", "relative friction ripple over position (0: none)",

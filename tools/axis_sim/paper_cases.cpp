@@ -16,12 +16,9 @@ SimConfig with(const SimConfig& base, const char* compensator, double f_hat, dou
 
 std::vector<PaperCase> paper_cases(const SimConfig& base) {
   return {
-      {"exact", with(base, "exact", 0.0, 0.0, 0.0)},
-      {"over", with(base, "conventional", 14.0, 0.0, 0.0)},
-      {"over_kubo", with(base, "kubo", 14.0, 0.0, 0.0)},
-      {"under", with(base, "conventional", 9.0, 0.0, 0.0)},
-      {"under_kubo", with(base, "kubo", 9.0, 0.0, 0.0)},
-      {"proposed", with(base, "proposed", 0.0, 19.5, 5.0)},
+      {"exact", with(base, "exact", 0.0, 0.0, 0.0)},     {"over", with(base, "conventional", 14.0, 0.0, 0.0)},
+      {"over_kubo", with(base, "kubo", 14.0, 0.0, 0.0)}, {"under", with(base, "conventional", 9.0, 0.0, 0.0)},
+      {"under_kubo", with(base, "kubo", 9.0, 0.0, 0.0)}, {"proposed", with(base, "proposed", 0.0, 19.5, 5.0)},
   };
 }
 

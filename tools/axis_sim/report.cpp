@@ -28,8 +28,8 @@ std::string opt_ms(const std::optional<double>& x) {
 std::string case_json(const CaseReport& c) {
   const Metrics& m = c.metrics;
   std::ostringstream s;
-  s << "{\"name\": \"" << c.name << "\", \"compensator\": \"" << c.compensator << "\", \"overshoot_m\": "
-    << num(m.overshoot_m) << ", \"final_error_m\": " << num(m.final_error_m)
+  s << "{\"name\": \"" << c.name << "\", \"compensator\": \"" << c.compensator
+    << "\", \"overshoot_m\": " << num(m.overshoot_m) << ", \"final_error_m\": " << num(m.final_error_m)
     << ", \"peak_to_peak_m\": " << num(m.peak_to_peak_m) << ", \"limit_cycle\": " << (m.limit_cycle ? "true" : "false")
     << ", \"velocity_reversals\": " << m.velocity_reversals
     << ", \"settling_time_2pct_s\": " << opt(m.settling_time_2pct_s)
@@ -50,8 +50,8 @@ std::string paper_json(const SimConfig& cfg, const std::vector<CaseReport>& case
 std::string metrics_table(const std::vector<CaseReport>& cases, double count_m) {
   std::ostringstream s;
   char line[256];
-  std::snprintf(line, sizeof line, "%-11s %-12s %12s %13s %9s %9s %11s %10s %10s\n", "case", "compensator",
-                "overshoot", "final error", "p-p", "reversals", "limit cycle", "t_2%", "t_1count");
+  std::snprintf(line, sizeof line, "%-11s %-12s %12s %13s %9s %9s %11s %10s %10s\n", "case", "compensator", "overshoot",
+                "final error", "p-p", "reversals", "limit cycle", "t_2%", "t_1count");
   s << line;
   std::snprintf(line, sizeof line, "%-11s %-12s %12s %13s %9s %9s %11s %10s %10s\n", "", "", "[counts]", "[counts]",
                 "[counts]", "[last .5s]", "", "[ms]", "[ms]");
@@ -59,9 +59,9 @@ std::string metrics_table(const std::vector<CaseReport>& cases, double count_m) 
   for (const auto& c : cases) {
     const Metrics& m = c.metrics;
     std::snprintf(line, sizeof line, "%-11s %-12s %12.2f %13.2f %9.2f %9d %11s %10s %10s\n", c.name.c_str(),
-                  c.compensator.c_str(), m.overshoot_m / count_m, m.final_error_m / count_m,
-                  m.peak_to_peak_m / count_m, m.velocity_reversals, m.limit_cycle ? "yes" : "no",
-                  opt_ms(m.settling_time_2pct_s).c_str(), opt_ms(m.settling_time_1count_s).c_str());
+                  c.compensator.c_str(), m.overshoot_m / count_m, m.final_error_m / count_m, m.peak_to_peak_m / count_m,
+                  m.velocity_reversals, m.limit_cycle ? "yes" : "no", opt_ms(m.settling_time_2pct_s).c_str(),
+                  opt_ms(m.settling_time_1count_s).c_str());
     s << line;
   }
   return s.str();

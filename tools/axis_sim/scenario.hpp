@@ -15,11 +15,11 @@ struct Series {
 };
 
 struct Metrics {
-  double overshoot_m = 0.0;      // largest excursion past the target, in the step's direction (>= 0)
-  double final_error_m = 0.0;    // y(T) - y_r, signed
-  double peak_to_peak_m = 0.0;   // of y over the last 0.5 s
-  int velocity_reversals = 0;    // sign changes of the true velocity over the last 0.5 s
-  bool limit_cycle = false;      // >= 4 reversals with peak-to-peak >= 2 counts over the last 0.5 s
+  double overshoot_m = 0.0;                      // largest excursion past the target, in the step's direction (>= 0)
+  double final_error_m = 0.0;                    // y(T) - y_r, signed
+  double peak_to_peak_m = 0.0;                   // of y over the last 0.5 s
+  int velocity_reversals = 0;                    // sign changes of the true velocity over the last 0.5 s
+  bool limit_cycle = false;                      // >= 4 reversals with peak-to-peak >= 2 counts over the last 0.5 s
   std::optional<double> settling_time_2pct_s;    // last time |e| left 2 % of |step|; empty if outside at the end
   std::optional<double> settling_time_1count_s;  // the same with a band of one encoder count
 };

@@ -27,7 +27,7 @@ std::string check(const SimConfig& c) {
   if (!finite_in(c.encoder_resolution_m, 1e-9, 1e-3)) return "encoder-resolution must be in [1e-9, 1e-3] m";
   if (!finite_in(c.torque_limit, 1e-6, 1e6)) return "torque-limit must be in (0, 1e6] N";
   if (!finite_in(c.control_rate_hz, 10.0, 1e6)) return "control-rate must be in [10, 1e6] Hz";
-  if (!finite_in(p.max_step_s, 1e-9, 1.0 / c.control_rate_hz)) return "sim-step must be in [1e-9 s, one control period]";
+  if (!finite_in(p.max_step_s, 1e-9, 1e-3)) return "sim-step must be in [1e-9, 1e-3] s";
   if (c.compensator != "none" && c.compensator != "exact" && c.compensator != "conventional" &&
       c.compensator != "kubo" && c.compensator != "proposed") {
     return "compensator must be none, exact, conventional, kubo or proposed";
@@ -47,7 +47,8 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   a.control_rate_hz = static_cast<float>(c.control_rate_hz);
   const bool ideal = c.sensor == "ideal";
   a.metres_per_count = static_cast<float>(ideal ? c.ideal_resolution_m : c.encoder_resolution_m);
-  a.velocity_source = ideal ? firmware::axis::VelocitySource::drive : firmware::axis::VelocitySource::encoder_difference;
+  a.velocity_source =
+      ideal ? firmware::axis::VelocitySource::drive : firmware::axis::VelocitySource::encoder_difference;
   a.gains = {static_cast<float>(c.kp), static_cast<float>(c.kd)};
   auto& k = a.compensator;
   if (c.compensator == "conventional") k.kind = CompensatorKind::conventional;

@@ -57,7 +57,7 @@ def main():
     ax1.set_xlabel("t [s]")
     ax1.set_ylabel("y [mm]")
     ax1.set_title("Fig. 9: y(t), transient")
-    ax2.set_ylim(-40, 40)
+    ax2.set_ylim(-10, 10)
     ax2.axhspan(-1, 1, color="grey", alpha=0.2, label="±1 count")
     ax2.set_xlabel("t [s]")
     ax2.set_ylabel("y - y_r [counts]")

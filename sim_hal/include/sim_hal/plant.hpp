@@ -27,8 +27,9 @@ struct PlantParams {
   double Kt = 1.0;      // force per command unit, N per unit
   FrictionParams friction;
   bool friction_enabled = true;  // false: the "exact compensation" oracle of Table 2 (the plant sees u_n = u)
-  // Largest internal integration step. Results must not depend on it (tests/test_plant_step_independence.cpp).
-  double max_step_s = 1e-5;
+  // Largest internal integration step. Results must not depend on it (tests/test_plant.cpp,
+  // tests/test_closed_loop_step.cpp).
+  double max_step_s = 2e-5;
 };
 
 enum class Motion : std::uint8_t { stuck, sliding_pos, sliding_neg };
@@ -60,7 +61,8 @@ class Plant {
   [[nodiscard]] double sliding_friction_N(int direction, double speed_mps) const;
   // Break-away force magnitude for a direction (+1 or -1) at the current position and time.
   [[nodiscard]] double breakaway_N(int direction) const;
-  // Counters for tests and metrics: transitions into sticking, and velocity reversals (sliding one way, then the other).
+  // Counters for tests and metrics: transitions into sticking, and velocity reversals (sliding one way, then the
+  // other).
   [[nodiscard]] std::uint64_t stick_count() const { return stick_count_; }
   [[nodiscard]] std::uint64_t reversal_count() const { return reversal_count_; }
 
@@ -76,10 +78,11 @@ class Plant {
   // Index 0: motion in +x, index 1: motion in -x.
   double inv_J_ = 0.0;
   double inv_vs_ = 0.0;
+  double stribeck_vs_ = 0.0;  // vs, 0 if not positive
   double inv_max_step_ = 0.0;
   double fs_[2] = {0.0, 0.0};
   double fc_[2] = {0.0, 0.0};
-  double stribeck_dF_[2] = {0.0, 0.0};       // fs - fc
+  double stribeck_dF_[2] = {0.0, 0.0};        // fs - fc
   double coulomb_above_mps_[2] = {0.0, 0.0};  // speed above which F(v) == fc to double precision
   double pos_ripple_ = 0.0;
   double pos_wavenumber_ = 0.0;  // 2*pi / position_period_m
@@ -92,7 +95,8 @@ class Plant {
   [[nodiscard]] double accel(double dir, double force_N, double t_s, double x_m, double v_mps) const;
   void rk4(double dir, double force_N, double t_s, double tau_s, double x_m, double v_mps, double a1, double& x1,
            double& v1) const;
-  [[nodiscard]] bool try_coulomb(double dir, double force_N, double tau_s, double& x_m, double& v_mps) const;
+  void coulomb_step(double dir, double force_N, double tau_s, double x_m, double v_mps, double& x1, double& v1) const;
+  [[nodiscard]] double coulomb_time_to_floor(double dir, double force_N, double v_mps) const;
   [[nodiscard]] double find_breakaway(double force_N, double x_m, double t_from, double t_to) const;
   [[nodiscard]] double locate_stop(double dir, double force_N, double t_s, double x_m, double v_mps, double a1,
                                    double tau_s, double x_tau, double f_tau, double& x_stop) const;

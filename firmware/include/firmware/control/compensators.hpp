@@ -90,10 +90,8 @@ constexpr T compensate(const CompensatorParams<T>& p, const CompensatorInput<T>&
       return ConventionalCompensator<T>{p.conventional_f_pos, p.conventional_f_neg}(in);
     case CompensatorKind::kubo:
       return KuboCompensator<T>{p.conventional_f_pos, p.conventional_f_neg, p.kubo_threshold_mps}(in);
-    case CompensatorKind::proposed:
-      return ProposedCompensator<T>{p.fo_pos, p.fo_neg, p.fu_pos, p.fu_neg}(in);
-    case CompensatorKind::none:
-      break;
+    case CompensatorKind::proposed: return ProposedCompensator<T>{p.fo_pos, p.fo_neg, p.fu_pos, p.fu_neg}(in);
+    case CompensatorKind::none: break;
   }
   return NoCompensator<T>{}(in);
 }

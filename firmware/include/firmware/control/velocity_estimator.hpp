@@ -13,8 +13,8 @@ namespace firmware::control {
 
 struct VelocityEstimatorConfig {
   static constexpr int kMaxWindowTicks = 31;  // history of 32: a power of two
-  int window_ticks = 1;      // N, 1..kMaxWindowTicks
-  int zero_band_counts = 0;  // |count change over the window| <= this means v = 0
+  int window_ticks = 1;                       // N, 1..kMaxWindowTicks
+  int zero_band_counts = 0;                   // |count change over the window| <= this means v = 0
 };
 
 template <typename T>
