@@ -116,3 +116,20 @@ TEST_CASE("overcompensation: what each sign convention does, as measured", "[pap
     CHECK(kubo.peak_to_peak_m > 100 * kCount);
   }
 }
+
+TEST_CASE("plain Eq. (4) at 1 kHz with the encoder hops around the target for most steps, as measured",
+          "[paper][proposed][sampled]") {
+  // The sampled loop is not the paper's: at rest one sample of f_o = 19.5 N against f_s = 13 N accelerates 2 kg by
+  // about 3 mm/s in 1 ms and carries the mass a few counts past the target, where the opposite kick follows. The
+  // 1 mm step above happens to land on its target count; these do not. Issue 2/6 addresses this; the plain law stays
+  // available, and this test records its behaviour.
+  for (double step : {0.1e-3, 0.5e-3, 5e-3, -0.3e-3}) {
+    SimConfig c = case_cfg(firmware_setting(), "proposed");
+    c.step_m = step;
+    const Metrics m = run_case(c);
+    INFO("step " << step << " p-p " << m.peak_to_peak_m << " reversals " << m.velocity_reversals);
+    CHECK(m.limit_cycle);
+    CHECK(m.peak_to_peak_m > 3 * kCount);
+    CHECK(m.peak_to_peak_m < 10 * kCount);  // bounded hops of a few counts, not a divergence
+  }
+}
