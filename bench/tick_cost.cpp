@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--help")) {
       std::printf(
-          "usage: tick-cost [--ticks N] [--compensator none|conventional|kubo|proposed]\n"
+          "usage: tick-cost [--ticks N] [--compensator none|conventional|kubo|proposed|proposed-sampled]\n"
           "Runs the firmware tick N times (default 100000) against a replayed encoder trace and prints ns/tick.\n"
           "Under callgrind (see tools/bench) it gives instructions per tick.\n");
       return 0;
@@ -51,10 +51,12 @@ int main(int argc, char** argv) {
   }
   firmware::axis::AxisParams p;
   using firmware::control::CompensatorKind;
-  p.compensator.kind = !std::strcmp(kind, "none")           ? CompensatorKind::none
-                       : !std::strcmp(kind, "conventional") ? CompensatorKind::conventional
-                       : !std::strcmp(kind, "kubo")         ? CompensatorKind::kubo
-                                                            : CompensatorKind::proposed;
+  p.compensator.kind = !std::strcmp(kind, "none")               ? CompensatorKind::none
+                       : !std::strcmp(kind, "conventional")     ? CompensatorKind::conventional
+                       : !std::strcmp(kind, "kubo")             ? CompensatorKind::kubo
+                       : !std::strcmp(kind, "proposed-sampled") ? CompensatorKind::proposed_sampled
+                                                                : CompensatorKind::proposed;
+  p.compensator.breakaway_ramp_Nps = 2000.0F;
   p.compensator.conventional_f_pos = p.compensator.conventional_f_neg = 14.0F;
   p.compensator.kubo_threshold_mps = 1e-3F;
   p.compensator.fo_pos = p.compensator.fo_neg = 19.5F;

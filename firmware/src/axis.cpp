@@ -31,7 +31,8 @@ ParamError Axis::configure(const AxisParams& p) noexcept {
   params_ = p;
   law_.metres_per_count = p.metres_per_count;
   law_.gains = p.gains;
-  law_.compensator = p.compensator;
+  law_.target_band_counts = p.target_band_counts;
+  compensator_.configure(p.compensator, p.control_rate_hz);
   law_.u_zero_band = p.u_zero_band;
   law_.torque_limit = p.torque_limit;
   estimator_.configure(p.velocity, p.metres_per_count * p.control_rate_hz);
@@ -40,7 +41,10 @@ ParamError Axis::configure(const AxisParams& p) noexcept {
 
 bool Axis::enable() noexcept {
   if (state_ == AxisState::fault) return false;
-  if (state_ != AxisState::enabled) hold_on_next_tick_ = true;
+  if (state_ != AxisState::enabled) {
+    hold_on_next_tick_ = true;
+    compensator_.reset();
+  }
   state_ = AxisState::enabled;
   return true;
 }
@@ -108,7 +112,7 @@ void Axis::tick() noexcept {
   if (e64 > std::numeric_limits<std::int32_t>::max()) e64 = std::numeric_limits<std::int32_t>::max();
   if (e64 < std::numeric_limits<std::int32_t>::min()) e64 = std::numeric_limits<std::int32_t>::min();
 
-  const LawOutput<float> out = control_law(law_, static_cast<std::int32_t>(e64), v);
+  const LawOutput<float> out = control_law(law_, compensator_, static_cast<std::int32_t>(e64), v);
   telemetry_.law = out;
   if (!std::isfinite(out.u_c)) {
     enter_fault(Fault::non_finite_output);

@@ -22,6 +22,8 @@ const char* to_string(ParamError e) noexcept {
     case ParamError::u_zero_band: return "u zero band must be finite and in [0, 1e6]";
     case ParamError::torque_limit: return "torque limit must be finite and in (0, 1e6]";
     case ParamError::target: return "target must be finite and inside the 32-bit count range";
+    case ParamError::target_band: return "target band must be in [0, 1e6] counts";
+    case ParamError::breakaway_ramp: return "break-away ramp must be finite and in [0, 1e9] N/s";
   }
   return "unknown error";
 }
@@ -35,7 +37,8 @@ ParamError validate(const AxisParams& p) noexcept {
     case control::CompensatorKind::none:
     case control::CompensatorKind::conventional:
     case control::CompensatorKind::kubo:
-    case control::CompensatorKind::proposed: break;
+    case control::CompensatorKind::proposed:
+    case control::CompensatorKind::proposed_sampled: break;
     default: return ParamError::compensator_kind;
   }
   for (float f :
@@ -52,7 +55,9 @@ ParamError validate(const AxisParams& p) noexcept {
   if (p.velocity_source != VelocitySource::encoder_difference && p.velocity_source != VelocitySource::drive) {
     return ParamError::velocity_zero_band;
   }
+  if (!in_range(c.breakaway_ramp_Nps, 0.0F, 1e9F)) return ParamError::breakaway_ramp;
   if (!in_range(p.u_zero_band, 0.0F, 1e6F)) return ParamError::u_zero_band;
+  if (p.target_band_counts < 0 || p.target_band_counts > 1000000) return ParamError::target_band;
   if (!in_range(p.torque_limit, 1e-9F, 1e6F)) return ParamError::torque_limit;
   return ParamError::ok;
 }

@@ -1,11 +1,13 @@
 # The scenario library (also used by tests and benchmarks) and the axis-sim command.
 add_library(axis_sim_lib STATIC
+  identify.cpp
   metrics.cpp
   options.cpp
   paper_cases.cpp
   report.cpp
   scenario.cpp
-  sim_config.cpp)
+  sim_config.cpp
+  sweep.cpp)
 target_include_directories(axis_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(axis_sim_lib PUBLIC axis_firmware axis_sim_hal)
 

@@ -6,10 +6,12 @@
 #include <string>
 #include <vector>
 
+#include "identify.hpp"
 #include "options.hpp"
 #include "paper_cases.hpp"
 #include "report.hpp"
 #include "scenario.hpp"
+#include "sweep.hpp"
 
 #ifndef AXIS_SOURCE_DIR
 #define AXIS_SOURCE_DIR "."
@@ -31,6 +33,8 @@ void print_help() {
       "  paper     the cases of the paper's Table 2 plus Kubo's variant of cases (2) and (3):\n"
       "            exact, over (conventional f=14), over_kubo, under (conventional f=9), under_kubo,\n"
       "            proposed (f_u=5, f_o=19.5); the compensator options are set per case\n"
+      "  sweep     the robustness benchmark: a grid of steps and friction errors per compensator (sweep --help)\n"
+      "  identify  the firmware's friction identification against the simulated plant (identify --help)\n"
       "  help      this text\n"
       "\n"
       "output options:\n"
@@ -127,6 +131,8 @@ int main(int argc, char** argv) {
       return 0;
     }
   }
+  if (cmd == "sweep") return axis_sim::sweep_main(argc, argv);
+  if (cmd == "identify") return axis_sim::identify_main(argc, argv);
   if (cmd != "run" && cmd != "paper") {
     std::fprintf(stderr, "axis-sim: unknown command '%s' (see axis-sim --help)\n", cmd.c_str());
     return 2;

@@ -122,7 +122,9 @@ const std::vector<Param>& table() {
       num("control-rate", "Hz", "rate of the firmware tick", {&SimConfig::control_rate_hz}),
       num("Kp", "N/m", "proportional gain, Eq. (11)", {&SimConfig::kp}),
       num("Kd", "N*s/m", "derivative gain, Eq. (11)", {&SimConfig::kd}),
-      word("compensator", "", "none | exact (simulator oracle) | conventional (Eq. 1) | kubo | proposed (Eq. 4)",
+      word("compensator", "",
+           "none | exact (simulator oracle) | conventional (Eq. 1) | kubo | proposed (plain Eq. 4) | "
+           "proposed-sampled (Eq. 4 with the sampled-data refinements)",
            &SimConfig::compensator),
       num("f-hat", "N", "conventional/Kubo friction estimate, both directions",
           {&SimConfig::f_hat_pos, &SimConfig::f_hat_neg}),
@@ -140,6 +142,10 @@ const std::vector<Param>& table() {
       integer("velocity-zero-band", "counts", "a count change of at most this over the window means v = 0",
               &SimConfig::velocity_zero_band_counts),
       num("u-zero-band", "N", "|u| at most this means u = 0", {&SimConfig::u_zero_band}),
+      integer("target-band", "counts", "|e| at most this means u = 0 for the compensator (0: off)",
+              &SimConfig::target_band_counts),
+      num("breakaway-ramp", "N/s", "proposed-sampled: rise of the compensation from f_u to f_o while stuck",
+          {&SimConfig::breakaway_ramp_Nps}),
       // Scenario.
       num("step", "m", "reference step from rest at 0", {&SimConfig::step_m}),
       num("duration", "s", "simulated time per case", {&SimConfig::duration_s}),

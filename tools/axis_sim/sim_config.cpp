@@ -29,8 +29,8 @@ std::string check(const SimConfig& c) {
   if (!finite_in(c.control_rate_hz, 10.0, 1e6)) return "control-rate must be in [10, 1e6] Hz";
   if (!finite_in(p.max_step_s, 1e-9, 1e-3)) return "sim-step must be in [1e-9, 1e-3] s";
   if (c.compensator != "none" && c.compensator != "exact" && c.compensator != "conventional" &&
-      c.compensator != "kubo" && c.compensator != "proposed") {
-    return "compensator must be none, exact, conventional, kubo or proposed";
+      c.compensator != "kubo" && c.compensator != "proposed" && c.compensator != "proposed-sampled") {
+    return "compensator must be none, exact, conventional, kubo, proposed or proposed-sampled";
   }
   if (!finite_in(c.step_m, -1.0, 1.0)) return "step must be in [-1, 1] m";
   if (!finite_in(c.duration_s, 0.6, 3600.0)) return "duration must be in [0.6, 3600] s (metrics use the last 0.5 s)";
@@ -54,6 +54,9 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   if (c.compensator == "conventional") k.kind = CompensatorKind::conventional;
   if (c.compensator == "kubo") k.kind = CompensatorKind::kubo;
   if (c.compensator == "proposed") k.kind = CompensatorKind::proposed;
+  if (c.compensator == "proposed-sampled") k.kind = CompensatorKind::proposed_sampled;
+  k.breakaway_ramp_Nps = static_cast<float>(c.breakaway_ramp_Nps);
+  a.target_band_counts = c.target_band_counts;
   k.conventional_f_pos = static_cast<float>(c.f_hat_pos);
   k.conventional_f_neg = static_cast<float>(c.f_hat_neg);
   k.kubo_threshold_mps = static_cast<float>(c.kubo_threshold_mps);

@@ -20,7 +20,7 @@ struct SimConfig {
   double control_rate_hz = 1000.0;
   double kp = 2.825e4;
   double kd = 474.0;
-  std::string compensator = "proposed";  // none | exact | conventional | kubo | proposed
+  std::string compensator = "proposed";  // none | exact | conventional | kubo | proposed | proposed-sampled
   double f_hat_pos = 10.0;               // conventional and Kubo estimate, N
   double f_hat_neg = 10.0;
   double fo_pos = 19.5;  // Eq. (4), N
@@ -31,6 +31,8 @@ struct SimConfig {
   int velocity_window_ticks = 1;
   int velocity_zero_band_counts = 0;
   double u_zero_band = 0.0;
+  int target_band_counts = 0;          // proposed-sampled and others: |e| <= band means u = 0 (0: off)
+  double breakaway_ramp_Nps = 2000.0;  // proposed-sampled: rise of the break-away compensation while stuck
   // Scenario: a step from rest at 0.
   double step_m = 1e-3;
   double duration_s = 2.0;

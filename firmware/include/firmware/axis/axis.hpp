@@ -67,6 +67,7 @@ class Axis {
   AxisParams params_{};
   LawConfig<float> law_{};
   control::VelocityEstimator<float> estimator_{};
+  control::Compensator<float> compensator_{};
   AxisState state_ = AxisState::disabled;
   Fault fault_ = Fault::none;
   bool hold_on_next_tick_ = false;

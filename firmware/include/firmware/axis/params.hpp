@@ -24,7 +24,10 @@ struct AxisParams {
   control::VelocityEstimatorConfig velocity{};
   float velocity_zero_band_mps = 0.0F;  // with VelocitySource::drive: |v| <= band means v = 0
   float u_zero_band = 0.0F;             // |u| <= band means u = 0 (controller units)
-  float torque_limit = 100.0F;          // |u_c| is clamped to this (controller units; N with Kt = 1)
+  // Sampled-data target band: with |e| <= target_band_counts the compensator sees u = 0 (0: off). The PD term is
+  // unchanged; only the compensator's branch is.
+  std::int32_t target_band_counts = 0;
+  float torque_limit = 100.0F;  // |u_c| is clamped to this (controller units; N with Kt = 1)
 };
 
 // Why a parameter set was refused. The previous parameters stay in force.
@@ -40,6 +43,8 @@ enum class ParamError : std::uint8_t {
   u_zero_band,         // not finite, negative or above 1e6
   torque_limit,        // not finite, not positive or above 1e6
   target,              // a target position not finite or outside the 32-bit count range
+  target_band,         // target_band_counts outside [0, 1e6]
+  breakaway_ramp,      // breakaway_ramp_Nps not finite or outside [0, 1e9] N/s
 };
 
 const char* to_string(ParamError e) noexcept;
