@@ -23,7 +23,8 @@ const char* to_string(ParamError e) noexcept {
     case ParamError::torque_limit: return "torque limit must be finite and in (0, 1e6]";
     case ParamError::target: return "target must be finite and inside the 32-bit count range";
     case ParamError::target_band: return "target band must be in [0, 1e6] counts";
-    case ParamError::breakaway_ramp: return "break-away ramp must be finite and in [0, 1e9] N/s";
+    case ParamError::breakaway_ramp:
+      return "break-away ramp must be in [0, 1e9] N/s, its margin and backoff in [0, 1e6] N";
   }
   return "unknown error";
 }
@@ -55,7 +56,10 @@ ParamError validate(const AxisParams& p) noexcept {
   if (p.velocity_source != VelocitySource::encoder_difference && p.velocity_source != VelocitySource::drive) {
     return ParamError::velocity_zero_band;
   }
-  if (!in_range(c.breakaway_ramp_Nps, 0.0F, 1e9F)) return ParamError::breakaway_ramp;
+  if (!in_range(c.breakaway_ramp_Nps, 0.0F, 1e9F) || !in_range(c.breakaway_margin_N, 0.0F, 1e6F) ||
+      !in_range(c.breakaway_backoff_N, 0.0F, 1e6F)) {
+    return ParamError::breakaway_ramp;
+  }
   if (!in_range(p.u_zero_band, 0.0F, 1e6F)) return ParamError::u_zero_band;
   if (p.target_band_counts < 0 || p.target_band_counts > 1000000) return ParamError::target_band;
   if (!in_range(p.torque_limit, 1e-9F, 1e6F)) return ParamError::torque_limit;

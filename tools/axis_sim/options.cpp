@@ -146,6 +146,12 @@ const std::vector<Param>& table() {
               &SimConfig::target_band_counts),
       num("breakaway-ramp", "N/s", "proposed-sampled: rise of the compensation from f_u to f_o while stuck",
           {&SimConfig::breakaway_ramp_Nps}),
+      num("breakaway-margin", "N", "proposed-sampled: moving over-compensation = min(fo, learned break-away + this)",
+          {&SimConfig::breakaway_margin_N}),
+      integer("breakaway-pulsed", "0|1", "proposed-sampled: 1 applies the ramp's levels as one-tick pulses",
+              &SimConfig::breakaway_pulsed),
+      num("breakaway-backoff", "N", "proposed-sampled: a new ramp starts this far below the learned break-away",
+          {&SimConfig::breakaway_backoff_N}),
       // Scenario.
       num("step", "m", "reference step from rest at 0", {&SimConfig::step_m}),
       num("duration", "s", "simulated time per case", {&SimConfig::duration_s}),

@@ -56,6 +56,9 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   if (c.compensator == "proposed") k.kind = CompensatorKind::proposed;
   if (c.compensator == "proposed-sampled") k.kind = CompensatorKind::proposed_sampled;
   k.breakaway_ramp_Nps = static_cast<float>(c.breakaway_ramp_Nps);
+  k.breakaway_margin_N = static_cast<float>(c.breakaway_margin_N);
+  k.breakaway_backoff_N = static_cast<float>(c.breakaway_backoff_N);
+  k.breakaway_pulsed = c.breakaway_pulsed != 0;
   a.target_band_counts = c.target_band_counts;
   k.conventional_f_pos = static_cast<float>(c.f_hat_pos);
   k.conventional_f_neg = static_cast<float>(c.f_hat_neg);

@@ -33,6 +33,9 @@ struct SimConfig {
   double u_zero_band = 0.0;
   int target_band_counts = 0;          // proposed-sampled and others: |e| <= band means u = 0 (0: off)
   double breakaway_ramp_Nps = 2000.0;  // proposed-sampled: rise of the break-away compensation while stuck
+  double breakaway_margin_N = 0.5;     // proposed-sampled: learned break-away + margin caps the moving OC
+  int breakaway_pulsed = 1;            // proposed-sampled: 1 = the ramp's levels as one-tick pulses
+  double breakaway_backoff_N = 0.5;    // proposed-sampled: a new ramp starts this far below the learned break-away
   // Scenario: a step from rest at 0.
   double step_m = 1e-3;
   double duration_s = 2.0;

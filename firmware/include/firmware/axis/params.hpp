@@ -44,7 +44,7 @@ enum class ParamError : std::uint8_t {
   torque_limit,        // not finite, not positive or above 1e6
   target,              // a target position not finite or outside the 32-bit count range
   target_band,         // target_band_counts outside [0, 1e6]
-  breakaway_ramp,      // breakaway_ramp_Nps not finite or outside [0, 1e9] N/s
+  breakaway_ramp,      // breakaway ramp outside [0, 1e9] N/s, or its margin or backoff outside [0, 1e6] N
 };
 
 const char* to_string(ParamError e) noexcept;

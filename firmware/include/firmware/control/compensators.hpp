@@ -87,51 +87,121 @@ struct CompensatorParams {
   T fu_pos{};  // Eq. (4) under-compensation, must satisfy Eq. (6): f_u <= f_c
   T fu_neg{};
   // proposed_sampled: while stuck, the over-compensation rises from f_u to f_o at this rate (N/s) instead of
-  // stepping to f_o at once. 0 means no ramp (f_o at once, as plain Eq. 4).
+  // stepping to f_o at once. 0 means no refinement at all (plain Eq. 4).
   T breakaway_ramp_Nps{};
+  T breakaway_margin_N{};         // proposed_sampled: moving over-compensation = min(f_o, learned break-away + margin)
+  T breakaway_backoff_N{};        // proposed_sampled: a new ramp starts this far below the learned break-away
+  bool breakaway_pulsed = false;  // proposed_sampled: apply the ramp's levels as one-tick pulses
 };
 
-// Eq. (4) with a rising break-away, for a sampled loop. While the axis moves (v != 0) it is exactly Eq. (4). At rest
-// with u != 0, Eq. (4) asks for the full f_o at once, which at 1 kHz throws the mass several counts past a nearby
-// target. Here the compensation starts at f_u (below every f_c, so below every f_s by Eq. 6) and rises by
-// ramp_per_tick each tick the axis stays stuck, up to f_o: the axis breaks away as soon as u + u_f exceeds the true
-// f_s, with an excess of at most one ramp step. The sector argument holds again once the ramp reaches f_s; until then
-// (at most (f_o - f_u)/ramp ticks per stop) the friction block's gain is 0, outside [1, inf): docs/compensation.md.
+// Eq. (4) refined for a sampled, quantised loop ("proposed-sampled"). Two refinements, both keeping Table 1's signs:
+//
+// 1. Rising break-away. At rest with u != 0, plain Eq. (4) applies the full f_o at once, which at 1 kHz throws the
+//    mass several counts past a nearby target. Here the compensation starts at f_u (below every f_c, so below every
+//    f_s by Eq. 6) and rises by one ramp step per tick while the axis stays stuck, up to f_o: the axis breaks away
+//    as soon as u + u_f exceeds the true f_s, with an excess of about one ramp step.
+// 2. Learned break-away. The total command at the tick before motion was seen is the direction's break-away force
+//    to within a ramp step. It is remembered per direction: the next ramp starts backoff below it (so a re-start
+//    takes a few ticks, not (f_o - f_u)/step), and while moving with u pushing the motion (Table 1's OC cells) the
+//    over-compensation is min(f_o, learned + margin) instead of f_o, which still exceeds the sliding friction
+//    F(v) <= f_s (the sector argument) while the excess that overshoots a near target shrinks from f_o - f_s to
+//    about the margin.
+// Where the sector argument holds and where it does not: docs/compensation.md.
+template <typename T>
+struct SampledProposedConfig {
+  T ramp_per_tick{};    // rise of the break-away compensation per tick (0: plain Eq. 4)
+  T margin{};           // learned break-away + margin caps the moving over-compensation
+  T backoff{};          // a new ramp starts this far below the learned break-away
+  bool pulsed = false;  // ramp levels only every other tick, f_u in between (impulsive break-away)
+};
+
 template <typename T>
 class SampledProposedCompensator {
  public:
   constexpr SampledProposedCompensator() = default;
-  constexpr SampledProposedCompensator(const ProposedCompensator<T>& law, T ramp_per_tick) noexcept
-      : law_(law), ramp_per_tick_(ramp_per_tick) {}
+  constexpr SampledProposedCompensator(const ProposedCompensator<T>& law, const SampledProposedConfig<T>& cfg) noexcept
+      : law_(law), cfg_(cfg) {}
 
+  // Forget the stop and what was learned (on enable, after a fault, when parameters change).
   constexpr void reset() noexcept {
     ramp_ = T{};
     ramp_sign_ = 0;
+    ramp_ticks_ = 0;
+    learned_[0] = learned_[1] = T{};
   }
 
   constexpr T operator()(const CompensatorInput<T>& in) noexcept {
-    if (in.v_sign != 0 || in.u_sign == 0 || ramp_per_tick_ <= T{}) {
-      reset();
-      return law_(in);  // moving, or at rest with u = 0 (row 3), or no ramp: Eq. (4) itself
+    if (cfg_.ramp_per_tick <= T{}) return law_(in);
+    if (in.v_sign != 0) return moving(in);
+    ramp_ticks_ = 0;
+    if (in.u_sign == 0) {  // Eq. (4) row 3: at rest with u = 0
+      ramp_sign_ = 0;
+      last_command_ = in.u;
+      return T{};
     }
-    const bool pos = in.u_sign > 0;
-    const T start = pos ? law_.fu_pos : law_.fu_neg;
-    const T full = pos ? law_.fo_pos : law_.fo_neg;
-    if (ramp_sign_ != in.u_sign) {  // a new stop, or u changed sign while stuck: start from f_u again
-      ramp_sign_ = in.u_sign;
-      ramp_ = start;
-    } else {
-      ramp_ = ramp_ + ramp_per_tick_;
-    }
-    if (ramp_ > full) ramp_ = full;
-    return pos ? ramp_ : -ramp_;  // Eq. (4) rows 1 and 5 (OC at rest), reached through the ramp
+    return at_rest(in);
   }
 
+  // The learned break-away force of a direction (+1 / -1), 0 while unknown.
+  [[nodiscard]] constexpr T learned(int direction) const noexcept { return learned_[direction > 0 ? 0 : 1]; }
+
  private:
+  constexpr T at_rest(const CompensatorInput<T>& in) noexcept {
+    const bool pos = in.u_sign > 0;
+    const T fu = pos ? law_.fu_pos : law_.fu_neg;
+    const T fo = pos ? law_.fo_pos : law_.fo_neg;
+    if (ramp_sign_ != in.u_sign) {  // a new stop, or u changed sign while stuck: start the ramp
+      ramp_sign_ = in.u_sign;
+      const T known = learned_[pos ? 0 : 1];
+      ramp_ = known > T{} ? known - cfg_.backoff - (pos ? in.u : -in.u) : fu;
+      if (ramp_ < fu) ramp_ = fu;
+      stop_ticks_ = 0;
+      pulse_off_ = false;
+    } else if (cfg_.pulsed && !pulse_off_) {
+      pulse_off_ = true;  // release after each level: a break-away ends in a short hop
+      return pos ? fu : -fu;
+    } else {
+      pulse_off_ = false;
+      ramp_ = ramp_ + cfg_.ramp_per_tick;
+      if (stop_ticks_ < 1000000) ++stop_ticks_;
+    }
+    if (ramp_ > fo) ramp_ = fo;
+    const T uf = pos ? ramp_ : -ramp_;  // Eq. (4) rows 1 and 5 (OC at rest), reached through the ramp
+    last_command_ = in.u + uf;
+    return uf;
+  }
+
+  constexpr T moving(const CompensatorInput<T>& in) noexcept {
+    const bool pos = in.v_sign > 0;
+    // First tick of motion after a ramp that ran: the previous commands bracket the break-away force.
+    if (ramp_sign_ == in.v_sign && stop_ticks_ > 0 && ramp_ticks_ == 0) {
+      // The count may change a tick after the mass broke away: take the lower of the last two ramp levels.
+      learned_[pos ? 0 : 1] = (pos ? last_command_ : -last_command_) - cfg_.ramp_per_tick;
+    }
+    ramp_sign_ = 0;
+    stop_ticks_ = 0;
+    if (ramp_ticks_ < 1000000) ++ramp_ticks_;
+    T uf = law_(in);  // Eq. (4) rows 1, 2, 4, 5 for v != 0
+    const bool pushing = (in.v_sign > 0 && in.u_sign > 0) || (in.v_sign < 0 && in.u_sign < 0);
+    const T known = learned_[pos ? 0 : 1];
+    if (pushing && known > T{}) {  // Table 1 OC while moving: capped at the learned break-away plus the margin
+      const T cap = known + cfg_.margin;
+      if (pos && uf > cap) uf = cap;
+      if (!pos && uf < -cap) uf = -cap;
+    }
+    last_command_ = in.u + uf;
+    return uf;
+  }
+
   ProposedCompensator<T> law_{};
-  T ramp_per_tick_{};
+  SampledProposedConfig<T> cfg_{};
   T ramp_{};
+  T last_command_{};
+  T learned_[2] = {T{}, T{}};
   int ramp_sign_ = 0;
+  bool pulse_off_ = false;
+  int stop_ticks_ = 0;  // ticks the current ramp has risen
+  int ramp_ticks_ = 0;  // ticks moving since the last stop
 };
 
 // The selected compensator: a switch on the kind, no virtual call, no heap. Holds the little state a sampled-data
@@ -141,8 +211,10 @@ class Compensator {
  public:
   constexpr void configure(const CompensatorParams<T>& p, T control_rate_hz) noexcept {
     p_ = p;
-    sampled_ = SampledProposedCompensator<T>(ProposedCompensator<T>{p.fo_pos, p.fo_neg, p.fu_pos, p.fu_neg},
-                                             p.breakaway_ramp_Nps / control_rate_hz);
+    sampled_ = SampledProposedCompensator<T>(
+        ProposedCompensator<T>{p.fo_pos, p.fo_neg, p.fu_pos, p.fu_neg},
+        SampledProposedConfig<T>{p.breakaway_ramp_Nps / control_rate_hz, p.breakaway_margin_N, p.breakaway_backoff_N,
+                                 p.breakaway_pulsed});
   }
   constexpr void reset() noexcept { sampled_.reset(); }
   [[nodiscard]] constexpr const CompensatorParams<T>& params() const noexcept { return p_; }
