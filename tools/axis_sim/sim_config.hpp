@@ -9,6 +9,8 @@
 
 namespace axis_sim {
 
+inline constexpr firmware::control::CompensatorParams<float> kFirmwareDefaults{};
+
 struct SimConfig {
   sim_hal::PlantParams plant{};
   // Sensor and drive.
@@ -31,11 +33,12 @@ struct SimConfig {
   int velocity_window_ticks = 1;
   int velocity_zero_band_counts = 0;
   double u_zero_band = 0.0;
-  int target_band_counts = 0;          // proposed-sampled and others: |e| <= band means u = 0 (0: off)
-  double breakaway_ramp_Nps = 2000.0;  // proposed-sampled: rise of the break-away compensation while stuck
-  double breakaway_margin_N = 0.5;     // proposed-sampled: learned break-away + margin caps the moving OC
-  int breakaway_pulsed = 1;            // proposed-sampled: 1 = the ramp's levels as one-tick pulses
-  double breakaway_backoff_N = 0.5;    // proposed-sampled: a new ramp starts this far below the learned break-away
+  int target_band_counts = 0;  // proposed-sampled and others: |e| <= band means u = 0 (0: off)
+  // proposed-sampled's refinements; defaults are the firmware's (firmware/control/compensators.hpp).
+  double breakaway_ramp_Nps = kFirmwareDefaults.breakaway_ramp_Nps;
+  double breakaway_margin_N = kFirmwareDefaults.breakaway_margin_N;
+  double breakaway_backoff_N = kFirmwareDefaults.breakaway_backoff_N;
+  int breakaway_pulsed = kFirmwareDefaults.breakaway_pulsed ? 1 : 0;
   // Scenario: a step from rest at 0.
   double step_m = 1e-3;
   double duration_s = 2.0;

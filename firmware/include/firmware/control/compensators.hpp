@@ -86,26 +86,28 @@ struct CompensatorParams {
   T fo_neg{};
   T fu_pos{};  // Eq. (4) under-compensation, must satisfy Eq. (6): f_u <= f_c
   T fu_neg{};
-  // proposed_sampled: while stuck, the over-compensation rises from f_u to f_o at this rate (N/s) instead of
-  // stepping to f_o at once. 0 means no refinement at all (plain Eq. 4).
-  T breakaway_ramp_Nps{};
-  T breakaway_margin_N{};         // proposed_sampled: moving over-compensation = min(f_o, learned break-away + margin)
-  T breakaway_backoff_N{};        // proposed_sampled: a new ramp starts this far below the learned break-away
-  bool breakaway_pulsed = false;  // proposed_sampled: apply the ramp's levels as one-tick pulses
+  // proposed_sampled (the defaults are the shipped tuning, docs/compensation.md): while stuck, the over-compensation
+  // rises from f_u to f_o at this rate instead of stepping to f_o at once; 0 means plain Eq. 4.
+  T breakaway_ramp_Nps = T(2000);
+  T breakaway_margin_N = T(2);     // moving OC = min(f_o, learned break-away + margin); >= one ramp step keeps
+                                   // the sector argument (docs/compensation.md)
+  T breakaway_backoff_N = T(0.5);  // a new ramp starts this far below the learned break-away
+  bool breakaway_pulsed = true;    // the ramp's levels as one-tick pulses with f_u between them
 };
 
-// Eq. (4) refined for a sampled, quantised loop ("proposed-sampled"). Two refinements, both keeping Table 1's signs:
+// Eq. (4) refined for a sampled, quantised loop ("proposed-sampled"). Refinements that keep Table 1's signs:
 //
-// 1. Rising break-away. At rest with u != 0, plain Eq. (4) applies the full f_o at once, which at 1 kHz throws the
-//    mass several counts past a nearby target. Here the compensation starts at f_u (below every f_c, so below every
-//    f_s by Eq. 6) and rises by one ramp step per tick while the axis stays stuck, up to f_o: the axis breaks away
-//    as soon as u + u_f exceeds the true f_s, with an excess of about one ramp step.
-// 2. Learned break-away. The total command at the tick before motion was seen is the direction's break-away force
-//    to within a ramp step. It is remembered per direction: the next ramp starts backoff below it (so a re-start
-//    takes a few ticks, not (f_o - f_u)/step), and while moving with u pushing the motion (Table 1's OC cells) the
-//    over-compensation is min(f_o, learned + margin) instead of f_o, which still exceeds the sliding friction
-//    F(v) <= f_s (the sector argument) while the excess that overshoots a near target shrinks from f_o - f_s to
-//    about the margin.
+// 1. Rising, pulsed break-away. At rest with u != 0, plain Eq. (4) applies the full f_o at once, which at 1 kHz
+//    throws the mass several counts past a nearby target. Here the compensation starts at f_u (below every f_c, so
+//    below every f_s by Eq. 6) and rises by one ramp step per pulse while the axis stays stuck, up to f_o. Pulsed
+//    (the default), each level is held for one tick with f_u between levels, so that a break-away, which the
+//    encoder may only show a tick or two later, is already released when it is seen: a short hop, not a slide.
+// 2. Learned break-away. The level before the one that broke the axis away is the direction's break-away force to
+//    within a ramp step. It is remembered per direction: the next ramp starts backoff below it (a re-start takes a
+//    few ticks, not (f_o - f_u)/step), and while moving with u pushing the motion (Table 1's OC cells) the
+//    over-compensation is min(f_o, learned + margin) instead of f_o: with margin >= one step it still exceeds the
+//    sliding friction F(v) <= f_s (the sector argument), while the excess that carries the mass past a near target
+//    shrinks from f_o - f_s to about the margin.
 // Where the sector argument holds and where it does not: docs/compensation.md.
 template <typename T>
 struct SampledProposedConfig {
