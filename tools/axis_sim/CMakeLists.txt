@@ -7,9 +7,16 @@ add_library(axis_sim_lib STATIC
   report.cpp
   scenario.cpp
   sim_config.cpp
-  sweep.cpp)
+  sweep.cpp
+  sweep_grid.cpp
+  sweep_report.cpp
+  sweep_run.cpp
+  sweep_stats.cpp)
 target_include_directories(axis_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(axis_sim_lib PUBLIC axis_firmware axis_sim_hal)
+find_package(Threads REQUIRED)
+target_link_libraries(axis_sim_lib PUBLIC axis_firmware axis_sim_hal Threads::Threads)
+# sweep.cpp locates tools/plot/sweep_plot.py.
+target_compile_definitions(axis_sim_lib PRIVATE AXIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(axis-sim main.cpp)
 target_link_libraries(axis-sim PRIVATE axis_sim_lib)

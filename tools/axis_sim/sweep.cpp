@@ -1,12 +1,304 @@
 #include "sweep.hpp"
 
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "options.hpp"
+#include "sweep_report.hpp"
+
+#ifndef AXIS_SOURCE_DIR
+#define AXIS_SOURCE_DIR "."
+#endif
+
+extern char** environ;
 
 namespace axis_sim {
+namespace {
 
-int sweep_main(int, char**) {
-  std::fprintf(stderr, "axis-sim: sweep is being built (issue 2/6)\n");
-  return 2;
+void print_help() {
+  std::printf(
+      "usage: axis-sim sweep [OPTIONS]\n"
+      "\n"
+      "The robustness benchmark: runs every compensator over a grid of steps from rest and real-plant frictions that\n"
+      "differ from the nominal design values, with the compensators' design values fixed (f_o, f_u, f_hat, Kubo\n"
+      "threshold from the parameters below: by default f_o = 19.5, f_u = 5, f_hat = 10 N, threshold 1e-3 m/s).\n"
+      "\n"
+      "grid (per compensator):\n"
+      "  steps           +-{0.1, 0.3, 1, 3, 10, 20} mm (12)\n"
+      "  friction        fs+ = fs*k and fc+ = fc*k for k in {1-X, 1-X/2, 1, 1+X/2, 1+X} each (X = --friction-spread,\n"
+      "                  nominal fs, fc = --fs, --fc: 13, 10 N), pairs with fs+ <= fc+ dropped; the -x direction\n"
+      "                  the same, or both scaled by 0.9, or by 1.1, clipped to [1-X, 1+X] times nominal; variants\n"
+      "                  with fs- <= fc- or equal to another variant after clipping dropped (default: 64 sets)\n"
+      "  Stribeck        1e-3 and 1e-2 m/s\n"
+      "  each run        --duration (2 s), at --control-rate (1 kHz) with the --encoder-resolution (1 um) encoder\n"
+      "Exact compensation does not depend on the friction: it runs once per step and stands for every grid point.\n"
+      "\n"
+      "verdicts, per compensator:\n"
+      "  pass            |final error| <= 1 encoder count and no limit cycle (>= 4 velocity reversals with >= 2\n"
+      "                  counts peak to peak) over the last 0.5 s\n"
+      "  worst |e|, os   largest |final error| and overshoot, in counts in the table\n"
+      "  t/te            settling time to +-1 count (the last time the error left the band) over exact\n"
+      "                  compensation's on the same step. A run that does not settle counts as infinite: the worst\n"
+      "                  ratio is then inf (JSON null) and 'unsettled' counts such runs; the median is over all\n"
+      "                  cases with unsettled ones sorted as +inf (inf if the middle falls on them; the mean of\n"
+      "                  the middle two for an even count)\n"
+      "  Eqs. (5)/(6)    for every case: f_o >= fs and f_u <= fc of the real plant, per direction (with symmetric\n"
+      "                  f_o, f_u: f_o >= max(fs+, fs-), f_u <= min(fc+, fc-)). The headline totals are over the\n"
+      "                  cases where they hold; violating cases are totalled apart (none at the default spread,\n"
+      "                  19.5 >= 15.6 and 5 <= 8, nor up to a spread of 0.5: 13*1.5 = 19.5, 10*0.5 = 5;\n"
+      "                  --friction-spread 0.6 has some)\n"
+      "\n"
+      "sweep options:\n"
+      "  --friction-spread X   friction factors {1-X, 1-X/2, 1, 1+X/2, 1+X}, 0 <= X < 1 [default 0.2]\n"
+      "  --steps LIST          comma-separated steps, m, nonzero [default the 12 above]\n"
+      "  --stribeck LIST       comma-separated Stribeck velocities, m/s [default 1e-3,1e-2]\n"
+      "  --compensators LIST   comma-separated [default exact,conventional,kubo,proposed,proposed-sampled]\n"
+      "  --duration S          simulated time per run [default 2]\n"
+      "  --threads N           worker threads [default: hardware concurrency, %u here]\n"
+      "  --csv FILE            write every case: compensator, step_m, fs_pos, fs_neg, fc_pos, fc_neg,\n"
+      "                        stribeck_velocity, eq5_eq6_hold, pass, overshoot_m, final_error_m, peak_to_peak_m,\n"
+      "                        velocity_reversals, limit_cycle, settling_time_1count_s (empty: never), settling_ratio\n"
+      "                        (inf: unsettled); flags as 0/1\n"
+      "  --plot FILE.png       pass fraction over the fs+-fc+ plane, one panel per compensator, by\n"
+      "                        tools/plot/sweep_plot.py from the --csv file (or a temporary FILE.png.tmp.csv);\n"
+      "                        needs python3-matplotlib (/usr/bin/python3, or $AXIS_PYTHON)\n"
+      "  --json                print one JSON object instead of the table:\n"
+      "                        {runs, cases, duration_s, wall_time_s, threads, grid: {...}, compensators: [{name,\n"
+      "                        cases, pass_fraction, worst_final_error_m, worst_overshoot_m, median_settling_ratio,\n"
+      "                        worst_settling_ratio (null: inf), unsettled, violating_eq5_eq6: {same}, all: {same}}]}\n"
+      "                        where runs counts the simulations (exact once per step)\n"
+      "  --params FILE         parameter file as for axis-sim run\n"
+      "Every parameter of axis-sim run (axis-sim --help) sets the base configuration, e.g. --fo, --fu, --f-hat,\n"
+      "--breakaway-ramp, --target-band, --sensor; the grid sets the compensator, the step and the real friction, so\n"
+      "--step, --compensator, --stribeck-velocity, --fs-neg, --fc-neg are refused as flags (and overridden if they "
+      "come\n"
+      "from a parameter file), and --fs, --fc (or --fs-pos, --fc-pos) set the nominal friction of the grid.\n"
+      "\n"
+      "Progress goes to stderr when it is a terminal. Exit status: 0 success, 2 bad usage or parameters, 1 a run or\n"
+      "output failed.\n",
+      std::max(1u, std::thread::hardware_concurrency()));
+}
+
+bool parse_double(const std::string& s, double& out) {
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
+  return r.ec == std::errc{} && r.ptr == s.data() + s.size() && std::isfinite(out);
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t b = 0;
+  for (std::size_t e; (e = s.find(',', b)) != std::string::npos; b = e + 1) out.push_back(s.substr(b, e - b));
+  out.push_back(s.substr(b));
+  return out;
+}
+
+std::string parse_numbers(const std::string& flag, const std::string& v, std::vector<double>& out) {
+  out.clear();
+  for (const auto& item : split(v)) {
+    double x = 0;
+    if (!parse_double(item, x)) return flag + ": not a finite number: '" + item + "'";
+    out.push_back(x);
+  }
+  return {};
+}
+
+struct SweepOptions {
+  GridSpec grid;
+  unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  Options o;
+};
+
+std::string set_sweep_option(const std::string& name, const std::string& v, SweepOptions& so) {
+  GridSpec& g = so.grid;
+  if (name == "friction-spread") {
+    if (!parse_double(v, g.friction_spread) || g.friction_spread < 0.0 || g.friction_spread >= 1.0) {
+      return "--friction-spread must be a number in [0, 1)";
+    }
+  } else if (name == "steps") {
+    if (auto err = parse_numbers("--steps", v, g.steps_m); !err.empty()) return err;
+    for (double s : g.steps_m) {
+      if (s == 0.0) return "--steps: a step of 0 has no settling time to compare";
+    }
+  } else if (name == "stribeck") {
+    if (auto err = parse_numbers("--stribeck", v, g.stribeck_mps); !err.empty()) return err;
+  } else if (name == "compensators") {
+    g.compensators = split(v);
+    static const char* known[] = {"none", "exact", "conventional", "kubo", "proposed", "proposed-sampled"};
+    for (std::size_t i = 0; i < g.compensators.size(); ++i) {
+      if (std::find(std::begin(known), std::end(known), g.compensators[i]) == std::end(known)) {
+        return "--compensators: unknown '" + g.compensators[i] +
+               "' (none, exact, conventional, kubo, proposed, proposed-sampled)";
+      }
+      for (std::size_t j = 0; j < i; ++j) {
+        if (g.compensators[i] == g.compensators[j]) return "--compensators: '" + g.compensators[i] + "' twice";
+      }
+    }
+  } else if (name == "threads") {
+    int n = 0;
+    const auto r = std::from_chars(v.data(), v.data() + v.size(), n);
+    if (r.ec != std::errc{} || r.ptr != v.data() + v.size() || n < 1 || n > 256) {
+      return "--threads must be an integer in [1, 256]";
+    }
+    so.threads = static_cast<unsigned>(n);
+  }
+  return {};
+}
+
+// The sweep's own flags are taken here; everything else goes to parse_options.
+std::string parse(int argc, char** argv, SweepOptions& so) {
+  static const char* own[] = {"friction-spread", "steps", "stribeck", "compensators", "threads"};
+  static const char* grid_set[] = {"step", "compensator", "stribeck-velocity", "fs-neg", "fc-neg"};
+  std::vector<std::string> rest;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    std::string name = a.rfind("--", 0) == 0 ? a.substr(2) : std::string();
+    const auto eq = name.find('=');
+    if (eq != std::string::npos) name.resize(eq);
+    bool mine = false;
+    for (const char* n : own) mine = mine || name == n;
+    for (const char* n : grid_set) {
+      if (name == n) return "--" + name + " is set by the sweep's grid (see axis-sim sweep --help)";
+    }
+    if (!mine) {
+      rest.push_back(a);
+      continue;
+    }
+    std::string value;
+    if (eq != std::string::npos) {
+      value = a.substr(eq + 3);
+    } else if (i + 1 < argc) {
+      value = argv[++i];
+    } else {
+      return "option --" + name + " needs a value";
+    }
+    if (auto err = set_sweep_option(name, value, so); !err.empty()) return err;
+  }
+  std::vector<char*> rargv;
+  for (auto& s : rest) rargv.push_back(s.data());
+  if (auto err = parse_options(static_cast<int>(rargv.size()), rargv.data(), 0, so.o); !err.empty()) return err;
+  if (auto err = check(so.o.cfg); !err.empty()) return err;
+  so.grid.fs_nominal_N = so.o.cfg.plant.friction.fs_pos_N;
+  so.grid.fc_nominal_N = so.o.cfg.plant.friction.fc_pos_N;
+  if (so.grid.steps_m.empty()) so.grid.steps_m = default_steps_m();
+  if (so.grid.stribeck_mps.empty() || so.grid.compensators.empty()) return "empty --stribeck or --compensators";
+  return {};
+}
+
+std::string describe(const SweepCase& c) {
+  char b[200];
+  std::snprintf(b, sizeof b, "%s, step %g m, fs %g/%g N, fc %g/%g N, Stribeck %g m/s", c.compensator.c_str(), c.step_m,
+                c.friction.fs_pos_N, c.friction.fs_neg_N, c.friction.fc_pos_N, c.friction.fc_neg_N, c.stribeck_mps);
+  return b;
+}
+
+int spawn_and_wait(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+int plot(const std::string& csv, const std::string& png, const SweepResult& r) {
+  const char* script_env = std::getenv("AXIS_SWEEP_PLOT_SCRIPT");
+  const std::string script = script_env ? script_env : std::string(AXIS_SOURCE_DIR) + "/tools/plot/sweep_plot.py";
+  // Debian's interpreter, where python3-matplotlib lives, even when another python3 comes first on PATH.
+  const char* py_env = std::getenv("AXIS_PYTHON");
+  const std::string python =
+      py_env ? py_env : (std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3");
+  char title[200];
+  std::snprintf(title, sizeof title,
+                "axis-sim sweep: %zu steps, fs = %g N and fc = %g N +-%g %%, %zu Stribeck velocities, %g Hz",
+                r.grid.steps_m.size(), r.grid.fs_nominal_N, r.grid.fc_nominal_N, r.grid.friction_spread * 100.0,
+                r.grid.stribeck_mps.size(), r.base.control_rate_hz);
+  std::fflush(stdout);
+  const std::vector<std::string> args{python,         script,
+                                      "--csv",        csv,
+                                      "--out",        png,
+                                      "--title",      title,
+                                      "--fs-nominal", std::to_string(r.grid.fs_nominal_N),
+                                      "--fc-nominal", std::to_string(r.grid.fc_nominal_N)};
+  if (spawn_and_wait(args) != 0) {
+    std::fprintf(stderr,
+                 "axis-sim sweep: plotting failed (is python3-matplotlib installed?): %s %s --csv %s --out %s\n",
+                 python.c_str(), script.c_str(), csv.c_str(), png.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int sweep_main(int argc, char** argv) {
+  for (int i = 2; i < argc; ++i) {
+    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+      print_help();
+      return 0;
+    }
+  }
+  SweepOptions so;
+  if (auto err = parse(argc, argv, so); !err.empty()) {
+    std::fprintf(stderr, "axis-sim sweep: %s\n", err.c_str());
+    return 2;
+  }
+  SweepResult r;
+  r.grid = so.grid;
+  r.base = so.o.cfg;
+  r.threads = so.threads;
+  r.friction_sets = friction_sets(r.grid);
+  r.cases = build_cases(r.grid, r.base);
+  if (r.cases.empty()) {
+    std::fprintf(stderr, "axis-sim sweep: the grid is empty (no friction set with fs > fc)\n");
+    return 2;
+  }
+  for (const auto& c : r.cases) {  // cheap, and a bad case should stop the sweep before it starts
+    if (auto err = check(case_config(r.base, c)); !err.empty()) {
+      std::fprintf(stderr, "axis-sim sweep: %s: %s\n", describe(c).c_str(), err.c_str());
+      return 2;
+    }
+  }
+  try {
+    r.run = run_sweep(r.base, r.cases, r.threads, isatty(STDERR_FILENO) != 0);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "axis-sim sweep: %s\n", e.what());
+    return 1;
+  }
+  for (std::size_t i = 0; i < r.cases.size(); ++i) {
+    r.outcomes.push_back(outcome(r.run.metrics[i], r.run.exact[i], r.base.encoder_resolution_m));
+  }
+  r.summary = summarize(r.grid.compensators, r.cases, r.outcomes);
+
+  const std::string& png = so.o.plot_dir;
+  const std::string csv = !so.o.csv_dir.empty() ? so.o.csv_dir : (png.empty() ? std::string() : png + ".tmp.csv");
+  if (!csv.empty()) {
+    if (auto err = write_sweep_csv(csv, r); !err.empty()) {
+      std::fprintf(stderr, "axis-sim sweep: %s\n", err.c_str());
+      return 1;
+    }
+  }
+  std::fputs(so.o.json ? sweep_json(r).c_str() : sweep_table(r).c_str(), stdout);
+  if (!png.empty()) {
+    const int rc = plot(csv, png, r);
+    if (so.o.csv_dir.empty()) std::remove(csv.c_str());
+    if (rc != 0) return rc;
+    if (!so.o.json) std::printf("plot: %s\n", png.c_str());
+  }
+  return 0;
 }
 
 }  // namespace axis_sim

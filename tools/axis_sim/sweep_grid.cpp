@@ -1,0 +1,75 @@
+#include "sweep_grid.hpp"
+
+#include <algorithm>
+
+namespace axis_sim {
+
+std::vector<double> default_steps_m() {
+  std::vector<double> s;
+  for (double mm : {0.1, 0.3, 1.0, 3.0, 10.0, 20.0}) {
+    s.push_back(mm * 1e-3);
+    s.push_back(-mm * 1e-3);
+  }
+  return s;
+}
+
+std::vector<double> friction_levels(double spread) {
+  std::vector<double> l{1.0 - spread, 1.0 - spread / 2.0, 1.0, 1.0 + spread / 2.0, 1.0 + spread};
+  l.erase(std::unique(l.begin(), l.end()), l.end());
+  return l;
+}
+
+std::vector<FrictionSet> friction_sets(const GridSpec& g) {
+  const double lo = 1.0 - g.friction_spread, hi = 1.0 + g.friction_spread;
+  std::vector<FrictionSet> out;
+  for (double ks : friction_levels(g.friction_spread)) {
+    for (double kc : friction_levels(g.friction_spread)) {
+      const double fs = g.fs_nominal_N * ks, fc = g.fc_nominal_N * kc;
+      if (fs <= fc) continue;
+      std::vector<FrictionSet> variants;
+      for (double a : kAsymmetries) {
+        const FrictionSet f{fs, std::clamp(fs * a, g.fs_nominal_N * lo, g.fs_nominal_N * hi), fc,
+                            std::clamp(fc * a, g.fc_nominal_N * lo, g.fc_nominal_N * hi)};
+        if (f.fs_neg_N <= f.fc_neg_N) continue;
+        if (std::find(variants.begin(), variants.end(), f) != variants.end()) continue;
+        variants.push_back(f);
+      }
+      out.insert(out.end(), variants.begin(), variants.end());
+    }
+  }
+  return out;
+}
+
+bool eq5_eq6_hold(const SimConfig& d, const FrictionSet& f) {
+  return d.fo_pos >= f.fs_pos_N && d.fo_neg >= f.fs_neg_N && d.fu_pos <= f.fc_pos_N && d.fu_neg <= f.fc_neg_N;
+}
+
+std::vector<SweepCase> build_cases(const GridSpec& g, const SimConfig& base) {
+  const std::vector<double> steps = g.steps_m.empty() ? default_steps_m() : g.steps_m;
+  const std::vector<FrictionSet> sets = friction_sets(g);
+  std::vector<SweepCase> out;
+  out.reserve(g.compensators.size() * steps.size() * sets.size() * g.stribeck_mps.size());
+  for (const auto& comp : g.compensators) {
+    for (double step : steps) {
+      for (const auto& f : sets) {
+        for (double vs : g.stribeck_mps) out.push_back({comp, step, f, vs, eq5_eq6_hold(base, f)});
+      }
+    }
+  }
+  return out;
+}
+
+SimConfig case_config(const SimConfig& base, const SweepCase& c) {
+  SimConfig cfg = base;
+  cfg.compensator = c.compensator;
+  cfg.step_m = c.step_m;
+  auto& f = cfg.plant.friction;
+  f.fs_pos_N = c.friction.fs_pos_N;
+  f.fs_neg_N = c.friction.fs_neg_N;
+  f.fc_pos_N = c.friction.fc_pos_N;
+  f.fc_neg_N = c.friction.fc_neg_N;
+  f.stribeck_velocity_mps = c.stribeck_mps;
+  return cfg;
+}
+
+}  // namespace axis_sim

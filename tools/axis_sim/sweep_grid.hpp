@@ -1,0 +1,54 @@
+// The scenario grid of `axis-sim sweep`: steps, real-plant friction around the nominal design values (with direction
+// asymmetry) and Stribeck velocities, per compensator. The compensator's design values stay those of the base config.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "sim_config.hpp"
+
+namespace axis_sim {
+
+struct FrictionSet {
+  double fs_pos_N = 0.0, fs_neg_N = 0.0, fc_pos_N = 0.0, fc_neg_N = 0.0;
+  bool operator==(const FrictionSet&) const = default;
+};
+
+struct GridSpec {
+  std::vector<double> steps_m;  // empty: default_steps_m()
+  std::vector<double> stribeck_mps{1e-3, 1e-2};
+  std::vector<std::string> compensators{"exact", "conventional", "kubo", "proposed", "proposed-sampled"};
+  double friction_spread = 0.2;  // friction factors {1-X, 1-X/2, 1, 1+X/2, 1+X}
+  double fs_nominal_N = 13.0;
+  double fc_nominal_N = 10.0;
+};
+
+// +-{0.1, 0.3, 1, 3, 10, 20} mm.
+std::vector<double> default_steps_m();
+// {1-X, 1-X/2, 1, 1+X/2, 1+X}, ascending, without duplicates (X = 0 gives {1}).
+std::vector<double> friction_levels(double spread);
+// The -x direction's friction relative to +x: symmetric, both scaled by 0.9, both by 1.1.
+inline constexpr double kAsymmetries[] = {1.0, 0.9, 1.1};
+
+// Every (fs+, fc+) pair from the levels with fs+ > fc+, each with the asymmetry variants of -x clipped to the levels'
+// range; variants with fs- <= fc- or equal to an earlier variant of the same pair (after clipping) are dropped.
+std::vector<FrictionSet> friction_sets(const GridSpec& g);
+
+// Eq. (5) f_o >= f_s and Eq. (6) f_u <= f_c, per direction, for the design values of cfg against the real plant f
+// (with symmetric f_o, f_u: f_o >= max(fs+, fs-) and f_u <= min(fc+, fc-)).
+bool eq5_eq6_hold(const SimConfig& design, const FrictionSet& f);
+
+struct SweepCase {
+  std::string compensator;
+  double step_m = 0.0;
+  FrictionSet friction;
+  double stribeck_mps = 0.0;
+  bool eq5_eq6_hold = true;
+};
+
+// Compensator-major, then step, friction set, Stribeck velocity.
+std::vector<SweepCase> build_cases(const GridSpec& g, const SimConfig& base);
+// The base config with the case's compensator, step and real-plant friction.
+SimConfig case_config(const SimConfig& base, const SweepCase& c);
+
+}  // namespace axis_sim

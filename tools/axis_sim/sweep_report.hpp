@@ -1,0 +1,29 @@
+// Output of `axis-sim sweep`: the per-compensator table, the JSON object and the per-run CSV.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "sweep_grid.hpp"
+#include "sweep_run.hpp"
+#include "sweep_stats.hpp"
+
+namespace axis_sim {
+
+struct SweepResult {
+  GridSpec grid;
+  SimConfig base;
+  std::vector<FrictionSet> friction_sets;
+  std::vector<SweepCase> cases;
+  SweepRun run;
+  std::vector<Outcome> outcomes;  // per case
+  std::vector<CompensatorSummary> summary;
+  unsigned threads = 1;
+};
+
+std::string sweep_table(const SweepResult& r);
+std::string sweep_json(const SweepResult& r);
+// One row per case; returns an error message or empty.
+std::string write_sweep_csv(const std::string& path, const SweepResult& r);
+
+}  // namespace axis_sim
