@@ -10,6 +10,7 @@ const char* to_string(AxisState s) noexcept {
     case AxisState::disabled: return "disabled";
     case AxisState::enabled: return "enabled";
     case AxisState::fault: return "fault";
+    case AxisState::identifying: return "identifying";
   }
   return "unknown";
 }
@@ -28,6 +29,7 @@ Axis::Axis(hal::Drive& drive) noexcept : drive_(drive) { configure(AxisParams{})
 ParamError Axis::configure(const AxisParams& p) noexcept {
   const ParamError e = validate(p);
   if (e != ParamError::ok) return e;
+  stop_identification(IdentAbort::reconfigured);  // it planned with the old scale, rate and limits
   params_ = p;
   law_.metres_per_count = p.metres_per_count;
   law_.gains = p.gains;
@@ -41,6 +43,7 @@ ParamError Axis::configure(const AxisParams& p) noexcept {
 
 bool Axis::enable() noexcept {
   if (state_ == AxisState::fault) return false;
+  stop_identification(IdentAbort::commanded);
   if (state_ != AxisState::enabled) {
     hold_on_next_tick_ = true;
     compensator_.reset();
@@ -50,7 +53,30 @@ bool Axis::enable() noexcept {
 }
 
 void Axis::disable() noexcept {
+  stop_identification(IdentAbort::commanded);
   if (state_ != AxisState::fault) state_ = AxisState::disabled;
+}
+
+bool Axis::start_identification(const IdentificationConfig& cfg) noexcept {
+  if (state_ == AxisState::fault) {
+    identifier_.refuse(IdentAbort::axis_fault);
+    return false;
+  }
+  if (!identifier_.start(cfg, params_)) {
+    if (state_ == AxisState::identifying) state_ = AxisState::disabled;
+    return false;
+  }
+  state_ = AxisState::identifying;
+  return true;
+}
+
+void Axis::abort_identification() noexcept { stop_identification(IdentAbort::commanded); }
+
+void Axis::stop_identification(IdentAbort reason) noexcept {
+  if (state_ != AxisState::identifying) return;
+  identifier_.abort(reason);
+  state_ = AxisState::disabled;
+  drive_.command_torque(0.0F);
 }
 
 void Axis::clear_fault() noexcept {
@@ -79,6 +105,7 @@ void Axis::tick() noexcept {
   const hal::Feedback fb = drive_.read_feedback();
   telemetry_.tick++;
   if (!fb.valid) {
+    if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::feedback_invalid);
     enter_fault(Fault::feedback_invalid);
     estimator_.reset();
     telemetry_.law = {};
@@ -95,6 +122,16 @@ void Axis::tick() noexcept {
   telemetry_.velocity_mps = v.velocity_mps;
   telemetry_.v_sign = v.sign;
 
+  if (state_ == AxisState::identifying) {
+    // The identifier limits its command to min(its maximum, torque_limit) and checks it is finite.
+    const float c = identifier_.step(fb.position_counts);
+    telemetry_.target_counts = target_counts_;
+    telemetry_.law = {};
+    telemetry_.law.u_c = c;
+    if (!identifier_.running()) state_ = AxisState::disabled;  // done or aborted: c is 0
+    drive_.command_torque(c);
+    return;
+  }
   if (state_ != AxisState::enabled) {
     drive_.command_torque(0.0F);
     telemetry_.target_counts = target_counts_;

@@ -1,12 +1,440 @@
 #include "identify.hpp"
 
+#include <algorithm>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "options.hpp"
+#include "scenario.hpp"
+#include "sim_hal/sim_drive.hpp"
+#include "sweep_grid.hpp"
+#include "sweep_run.hpp"
+#include "sweep_stats.hpp"
 
 namespace axis_sim {
 
-int identify_main(int, char**) {
-  std::fprintf(stderr, "axis-sim: identify is being built (issue 2/6)\n");
-  return 2;
+using firmware::axis::IdentificationConfig;
+using firmware::axis::IdentificationResult;
+using firmware::axis::IdentStatus;
+
+IdentifyRun run_identification(const SimConfig& cfg, const IdentificationConfig& id, const TickObserver& observe,
+                               double max_s) {
+  if (const std::string err = check(cfg); !err.empty()) throw std::invalid_argument(err);
+  const bool ideal = cfg.sensor == "ideal";
+  sim_hal::Plant plant(cfg.plant);
+  sim_hal::SimDriveParams dp;
+  dp.metres_per_count = ideal ? cfg.ideal_resolution_m : cfg.encoder_resolution_m;
+  dp.torque_limit = cfg.torque_limit;
+  dp.report_velocity = ideal;
+  sim_hal::SimDrive drive(plant, dp);
+  firmware::axis::Axis axis(drive);
+  if (axis.configure(to_axis_params(cfg)) != firmware::axis::ParamError::ok) {
+    throw std::invalid_argument("firmware refused the parameters");
+  }
+
+  IdentifyRun run;
+  const double dt = 1.0 / cfg.control_rate_hz;
+  const double x0 = plant.state().x_m;
+  const auto n_max = static_cast<long>(std::ceil(max_s * cfg.control_rate_hz));
+  axis.start_identification(id);
+  long k = 0;
+  for (; k < n_max && axis.state() == firmware::axis::AxisState::identifying; ++k) {
+    const double x = plant.state().x_m - x0;
+    run.travel_min_m = std::min(run.travel_min_m, x);
+    run.travel_max_m = std::max(run.travel_max_m, x);
+    axis.tick();
+    run.max_abs_command = std::max(run.max_abs_command, std::fabs(drive.command()));
+    if (observe) observe(plant, axis, drive.command());
+    drive.advance(dt);
+  }
+  if (axis.state() == firmware::axis::AxisState::identifying) axis.abort_identification();  // out of time
+  run.result = axis.identification();
+  run.duration_s = static_cast<double>(run.result.ticks) * dt;
+  return run;
+}
+
+namespace {
+
+double pct(double measured, double truth) { return 100.0 * (measured - truth) / truth; }
+
+}  // namespace
+
+IdentifyErrors identify_errors(const sim_hal::PlantParams& p, const IdentificationResult& r) {
+  const auto& f = p.friction;
+  const double kt = p.Kt;
+  return {pct(r.fs_pos_N, f.fs_pos_N / kt), pct(r.fs_neg_N, f.fs_neg_N / kt), pct(r.fc_pos_N, f.fc_pos_N / kt),
+          pct(r.fc_neg_N, f.fc_neg_N / kt), pct(r.B_pos_Nspm, p.B_Nspm / kt), pct(r.B_neg_Nspm, p.B_Nspm / kt),
+          pct(r.B_Nspm, p.B_Nspm / kt)};
+}
+
+bool recommendation_holds(const sim_hal::PlantParams& p, const IdentificationResult& r) {
+  const auto& f = p.friction;
+  const double kt = p.Kt;
+  return r.status == IdentStatus::done && r.fo_pos_N * kt >= f.fs_pos_N && r.fo_neg_N * kt >= f.fs_neg_N &&
+         r.fu_pos_N * kt <= f.fc_pos_N && r.fu_neg_N * kt <= f.fc_neg_N;
+}
+
+std::vector<sim_hal::PlantParams> benchmark_plants(const sim_hal::PlantParams& base) {
+  const GridSpec g;
+  std::vector<sim_hal::PlantParams> out;
+  for (const FrictionSet& s : friction_sets(g)) {
+    for (double vs : g.stribeck_mps) {
+      sim_hal::PlantParams p = base;
+      p.friction.fs_pos_N = s.fs_pos_N;
+      p.friction.fs_neg_N = s.fs_neg_N;
+      p.friction.fc_pos_N = s.fc_pos_N;
+      p.friction.fc_neg_N = s.fc_neg_N;
+      p.friction.stribeck_velocity_mps = vs;
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
+namespace {
+
+void print_help() {
+  const IdentificationConfig d;
+  std::printf(
+      "usage: axis-sim identify [OPTIONS]\n"
+      "\n"
+      "Runs the firmware's friction identification against the simulated plant: a slow torque ramp from rest in\n"
+      "each direction (break-away force fs), then constant-velocity segments back and forth inside the travel\n"
+      "window (Coulomb friction fc and viscous damping B per direction, from a line fit F = fc + B*v). Prints the\n"
+      "measured against the plant's true values, the recommended f_o = (1 + margin-o)*fs and\n"
+      "f_u = (1 - margin-u)*fc per direction (Eqs. 5 and 6 with that margin), the duration and the travel.\n"
+      "Forces are in command units (N with Kt = 1).\n"
+      "\n"
+      "identification options:\n"
+      "  --window M            travel half-width around the start position [default %g]\n"
+      "  --brake-margin M      segments turn 2x this inside the window; abort within this of its edge [%g]\n"
+      "  --ramp-rate N/s       break-away torque ramp [default %g]\n"
+      "  --threshold COUNTS    motion seen when the position moved this far during a ramp [default %d]\n"
+      "  --lag S               expected break-away-to-detection lag, subtracted as ramp-rate*lag [default %g]\n"
+      "  --speeds LIST         segment speeds, m/s, comma separated, 2 to 4 distinct [default %g,%g]\n"
+      "  --repeats N           segments per speed and direction, 1 or 2 [default %d]\n"
+      "  --accel M/S2          reference acceleration of a segment [default %g]\n"
+      "  --settle S            time within %g %% of the speed before averaging [default %g]\n"
+      "  --max-command N       |command| limit during identification (and the torque limit) [default %g]\n"
+      "  --margin-o X          f_o = (1 + X)*fs [default %g]\n"
+      "  --margin-u X          f_u = (1 - X)*fc [default %g]\n"
+      "  --benchmark-sets      run over the robustness benchmark's plants (fs, fc in {0.8 .. 1.2} x 13 N / 10 N,\n"
+      "                        fs > fc, -x scaled by 1, 0.9, 1.1 and clipped to +-20 %%, Stribeck velocity 1e-3 and\n"
+      "                        1e-2 m/s) and report the worst %% error per quantity against the target (fs and fc\n"
+      "                        within 5 %%, B within 10 %%); exit status 1 if missed or a run aborted\n"
+      "  --check-steps         also run the benchmark's 12 steps (axis-sim sweep) on the identified plant(s) with\n"
+      "                        the recommended f_o, f_u and with the paper's 19.5/5, compensators proposed and\n"
+      "                        proposed-sampled, and compare the verdicts (table output only)\n"
+      "  --json                one JSON object: status, reason, true_*, measured_*, error_pct_* (fs_pos_N, fs_neg_N,\n"
+      "                        fc_pos_N, fc_neg_N, B_pos_Nspm, B_neg_Nspm, B_Nspm), recommended_fo_pos_N, _fo_neg_N,\n"
+      "                        _fu_pos_N, _fu_neg_N, margin_o, margin_u, eq5_eq6_hold (with the margins, measured\n"
+      "                        values), eq5_eq6_hold_true_plant, duration_s, travel_min_m, travel_max_m; with\n"
+      "                        --benchmark-sets: sets, aborted, recommendation_holds, worst_error_pct_*, target_met,\n"
+      "                        max_duration_s, max_travel_m\n"
+      "\n"
+      "The plant, sensor and drive parameters of axis-sim run apply (axis-sim --help), e.g. --fs-pos, --fc-neg,\n"
+      "--stribeck-velocity, --B, --J, --encoder-resolution, --torque-limit, --control-rate, --Kp and --Kd (the\n"
+      "velocity loop of the segments is the axis's PD loop slowed by 2: Kp_v = Kd/2, Ki_v = Kp/4, so it needs gains\n"
+      "tuned to the mass).\n"
+      "\n"
+      "exit status: 0 done, 2 bad usage or parameters, 1 the identification aborted (or missed the target).\n",
+      static_cast<double>(d.travel_window_m), static_cast<double>(d.brake_margin_m),
+      static_cast<double>(d.ramp_rate_Nps), d.motion_threshold_counts, static_cast<double>(d.breakaway_lag_s),
+      static_cast<double>(d.speeds_mps[0]), static_cast<double>(d.speeds_mps[1]), d.repeats,
+      static_cast<double>(d.accel_mps2), 100.0 * static_cast<double>(d.settle_band),
+      static_cast<double>(d.settle_time_s), static_cast<double>(d.max_command), static_cast<double>(d.margin_o),
+      static_cast<double>(d.margin_u));
+}
+
+bool parse_number(const std::string& s, double& out) {
+  auto r = std::from_chars(s.data(), s.data() + s.size(), out);
+  return r.ec == std::errc{} && r.ptr == s.data() + s.size() && std::isfinite(out);
+}
+
+struct IdentifyOptions {
+  IdentificationConfig id;
+  bool benchmark = false;
+  bool check_steps = false;
+};
+
+// Takes the identification's own flags out of argv (into id) and leaves the rest for parse_options.
+std::string take_identify_flags(int argc, char** argv, IdentifyOptions& o, std::vector<char*>& rest) {
+  for (int i = 2; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--benchmark-sets" || a == "--check-steps") {
+      (a == "--check-steps" ? o.check_steps : o.benchmark) = true;
+      continue;
+    }
+    std::string name = a;
+    std::string value;
+    bool has_value = false;
+    if (auto eq = a.find('='); eq != std::string::npos) {
+      name = a.substr(0, eq);
+      value = a.substr(eq + 1);
+      has_value = true;
+    }
+    static const char* const kOwn[] = {"--window", "--brake-margin", "--ramp-rate", "--threshold",
+                                       "--lag",    "--speeds",       "--repeats",   "--accel",
+                                       "--settle", "--max-command",  "--margin-o",  "--margin-u"};
+    if (std::find_if(std::begin(kOwn), std::end(kOwn), [&](const char* k) { return name == k; }) == std::end(kOwn)) {
+      rest.push_back(argv[i]);
+      continue;
+    }
+    if (!has_value) {
+      if (i + 1 >= argc) return "option " + name + " needs a value";
+      value = argv[++i];
+    }
+    auto& id = o.id;
+    if (name == "--speeds") {
+      id.speed_count = 0;
+      std::stringstream ss(value);
+      std::string item;
+      while (std::getline(ss, item, ',')) {
+        double v = 0;
+        if (!parse_number(item, v)) return "--speeds: not a number: '" + item + "'";
+        if (id.speed_count >= IdentificationConfig::kMaxSpeeds) return "--speeds: at most 4 speeds";
+        id.speeds_mps[static_cast<std::size_t>(id.speed_count++)] = static_cast<float>(v);
+      }
+      continue;
+    }
+    double x = 0;
+    if (!parse_number(value, x)) return name + ": not a finite number: '" + value + "'";
+    const auto f = static_cast<float>(x);
+    if (name == "--window") id.travel_window_m = f;
+    if (name == "--brake-margin") id.brake_margin_m = f;
+    if (name == "--ramp-rate") id.ramp_rate_Nps = f;
+    if (name == "--lag") id.breakaway_lag_s = f;
+    if (name == "--accel") id.accel_mps2 = f;
+    if (name == "--settle") id.settle_time_s = f;
+    if (name == "--max-command") id.max_command = f;
+    if (name == "--margin-o") id.margin_o = f;
+    if (name == "--margin-u") id.margin_u = f;
+    if (name == "--threshold" || name == "--repeats") {
+      if (x != std::floor(x) || std::fabs(x) > 1e6) return name + ": not an integer: '" + value + "'";
+      (name == "--threshold" ? id.motion_threshold_counts : id.repeats) = static_cast<int>(x);
+    }
+  }
+  return {};
+}
+
+std::string num(double x, const char* f = "%.6g") {
+  char b[48];
+  std::snprintf(b, sizeof b, f, x);
+  return b;
+}
+
+struct Quantity {
+  const char* name;
+  const char* unit;
+  double truth, measured, error_pct;
+};
+
+std::vector<Quantity> quantities(const sim_hal::PlantParams& p, const IdentificationResult& r) {
+  const IdentifyErrors e = identify_errors(p, r);
+  const auto& f = p.friction;
+  const double kt = p.Kt;
+  return {{"fs_pos_N", "N", f.fs_pos_N / kt, r.fs_pos_N, e.fs_pos},
+          {"fs_neg_N", "N", f.fs_neg_N / kt, r.fs_neg_N, e.fs_neg},
+          {"fc_pos_N", "N", f.fc_pos_N / kt, r.fc_pos_N, e.fc_pos},
+          {"fc_neg_N", "N", f.fc_neg_N / kt, r.fc_neg_N, e.fc_neg},
+          {"B_pos_Nspm", "N*s/m", p.B_Nspm / kt, r.B_pos_Nspm, e.B_pos},
+          {"B_neg_Nspm", "N*s/m", p.B_Nspm / kt, r.B_neg_Nspm, e.B_neg},
+          {"B_Nspm", "N*s/m", p.B_Nspm / kt, r.B_Nspm, e.B}};
+}
+
+const char* yes(bool b) { return b ? "true" : "false"; }
+
+// The robustness benchmark's step verdicts (sweep_stats.hpp) on one plant, for the recommended design and for the
+// paper's hand-picked f_o = 19.5, f_u = 5, with plain and sampled Eq. (4).
+constexpr const char* kCheckCompensators[] = {"proposed", "proposed-sampled"};
+
+struct StepCheck {
+  std::vector<Outcome> outcomes[2][2];  // [recommended, hand-picked][compensator]
+};
+
+void check_steps(const SimConfig& cfg, const IdentificationResult& r, StepCheck& out) {
+  const auto& f = cfg.plant.friction;
+  const FrictionSet fs{f.fs_pos_N, f.fs_neg_N, f.fc_pos_N, f.fc_neg_N};
+  for (int d = 0; d < 2; ++d) {
+    SimConfig base = cfg;
+    if (d == 0) {
+      base.fo_pos = r.fo_pos_N;
+      base.fo_neg = r.fo_neg_N;
+      base.fu_pos = r.fu_pos_N;
+      base.fu_neg = r.fu_neg_N;
+    } else {
+      base.fo_pos = base.fo_neg = 19.5;
+      base.fu_pos = base.fu_neg = 5.0;
+    }
+    std::vector<SweepCase> cases;
+    for (const char* comp : kCheckCompensators) {
+      for (double step : default_steps_m()) {
+        cases.push_back({comp, step, fs, f.stribeck_velocity_mps, eq5_eq6_hold(base, fs)});
+      }
+    }
+    const SweepRun run = run_sweep(base, cases, 2, false);
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+      const int c = cases[i].compensator == kCheckCompensators[0] ? 0 : 1;
+      out.outcomes[d][c].push_back(outcome(run.metrics[i], run.exact[i], cfg.encoder_resolution_m));
+    }
+  }
+}
+
+void print_step_check(const StepCheck& sc, double count_m) {
+  std::printf(
+      "\nstep check on the identified plant(s): the benchmark's 12 steps, pass = |final error| <= 1 count\n"
+      "and no limit cycle; t/te = settling to 1 count over exact compensation's\n");
+  std::printf("%-14s %-17s %6s %7s %10s %10s %8s %8s\n", "design", "compensator", "cases", "pass", "worst |e|",
+              "worst os", "med t/te", "max t/te");
+  for (int d = 0; d < 2; ++d) {
+    for (int c = 0; c < 2; ++c) {
+      const Totals t = totals(sc.outcomes[d][c]);
+      std::printf("%-14s %-17s %6zu %6.1f%% %10.2f %10.2f %8.2f %8.2f\n", d == 0 ? "recommended" : "19.5/5",
+                  kCheckCompensators[c], t.cases, 100.0 * t.pass_fraction(), t.worst_final_error_m / count_m,
+                  t.worst_overshoot_m / count_m, t.median_settling_ratio, t.worst_settling_ratio);
+    }
+  }
+}
+
+int single(const Options& o, const IdentificationConfig& id, bool steps) {
+  const IdentifyRun run = run_identification(o.cfg, id);
+  const IdentificationResult& r = run.result;
+  const bool done = r.status == IdentStatus::done;
+  const bool holds_true = recommendation_holds(o.cfg.plant, r);
+  const auto q = quantities(o.cfg.plant, r);
+  if (o.json) {
+    std::ostringstream s;
+    s << "{\"status\": \"" << to_string(r.status) << "\", \"reason\": \"" << to_string(r.reason) << "\"";
+    for (const auto& x : q) s << ", \"true_" << x.name << "\": " << num(x.truth);
+    for (const auto& x : q) s << ", \"measured_" << x.name << "\": " << num(x.measured);
+    for (const auto& x : q) s << ", \"error_pct_" << x.name << "\": " << num(x.error_pct, "%.4g");
+    s << ", \"recommended_fo_pos_N\": " << num(r.fo_pos_N) << ", \"recommended_fo_neg_N\": " << num(r.fo_neg_N)
+      << ", \"recommended_fu_pos_N\": " << num(r.fu_pos_N) << ", \"recommended_fu_neg_N\": " << num(r.fu_neg_N)
+      << ", \"margin_o\": " << num(r.margin_o) << ", \"margin_u\": " << num(r.margin_u)
+      << ", \"eq5_eq6_hold\": " << yes(r.eq5_eq6_hold) << ", \"eq5_eq6_hold_true_plant\": " << yes(holds_true)
+      << ", \"duration_s\": " << num(run.duration_s) << ", \"travel_min_m\": " << num(run.travel_min_m)
+      << ", \"travel_max_m\": " << num(run.travel_max_m) << "}\n";
+    std::fputs(s.str().c_str(), stdout);
+    return done ? 0 : 1;
+  }
+  std::printf("axis-sim identify: %s sensor, control rate %g Hz, 1 count = %g um, window +-%g mm\n",
+              o.cfg.sensor.c_str(), o.cfg.control_rate_hz, o.cfg.encoder_resolution_m * 1e6,
+              static_cast<double>(id.travel_window_m) * 1e3);
+  std::printf("status %s%s%s, phase %s\n", to_string(r.status), done ? "" : ": ", done ? "" : to_string(r.reason),
+              to_string(r.phase));
+  if (!done) {  // what was measured before the abort
+    std::printf("measured fs+ %.4f N, fs- %.4f N (0: not reached); duration %.2f s, travel %+.2f .. %+.2f mm\n",
+                static_cast<double>(r.fs_pos_N), static_cast<double>(r.fs_neg_N), run.duration_s,
+                run.travel_min_m * 1e3, run.travel_max_m * 1e3);
+    return 1;
+  }
+  std::printf("%-12s %7s %11s %11s %9s\n", "quantity", "unit", "true", "measured", "error");
+  for (const auto& x : q) {
+    std::printf("%-12s %7s %11.4f %11.4f %+8.2f %%\n", x.name, x.unit, x.truth, x.measured, x.error_pct);
+  }
+  std::printf("recommended (margin_o %.0f %%, margin_u %.0f %%): fo+ %.3f  fo- %.3f  fu+ %.3f  fu- %.3f N\n",
+              100.0 * r.margin_o, 100.0 * r.margin_u, static_cast<double>(r.fo_pos_N), static_cast<double>(r.fo_neg_N),
+              static_cast<double>(r.fu_pos_N), static_cast<double>(r.fu_neg_N));
+  std::printf("Eqs. (5)/(6) with the margin for the measured values: %s; against the true plant: %s\n",
+              r.eq5_eq6_hold ? "hold" : "DO NOT hold", holds_true ? "hold" : "DO NOT hold");
+  std::printf("duration %.2f s, travel %+.2f .. %+.2f mm\n", run.duration_s, run.travel_min_m * 1e3,
+              run.travel_max_m * 1e3);
+  if (steps && done) {
+    StepCheck sc;
+    check_steps(o.cfg, r, sc);
+    print_step_check(sc, o.cfg.encoder_resolution_m);
+  }
+  return done ? 0 : 1;
+}
+
+int benchmark(const Options& o, const IdentificationConfig& id, bool steps) {
+  StepCheck sc;
+  const auto plants = benchmark_plants(o.cfg.plant);
+  std::vector<double> worst(7, 0.0);
+  std::vector<Quantity> worst_q(7, Quantity{"", "", 0, 0, 0});
+  std::size_t aborted = 0, holds = 0;
+  double max_duration = 0.0, max_travel = 0.0;
+  for (const auto& p : plants) {
+    SimConfig c = o.cfg;
+    c.plant = p;
+    const IdentifyRun run = run_identification(c, id);
+    if (run.result.status != IdentStatus::done) {
+      ++aborted;
+      continue;
+    }
+    holds += recommendation_holds(p, run.result) ? 1 : 0;
+    if (steps) check_steps(c, run.result, sc);
+    max_duration = std::max(max_duration, run.duration_s);
+    max_travel = std::max({max_travel, -run.travel_min_m, run.travel_max_m});
+    const auto q = quantities(p, run.result);
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      if (std::fabs(q[i].error_pct) >= std::fabs(worst[i])) {
+        worst[i] = q[i].error_pct;
+        worst_q[i] = q[i];
+      }
+    }
+  }
+  const auto q0 = quantities(o.cfg.plant, IdentificationResult{});
+  bool met = aborted == 0;
+  for (std::size_t i = 0; i < worst.size(); ++i) met = met && std::fabs(worst[i]) <= (i < 4 ? 5.0 : 10.0);
+  if (o.json) {
+    std::ostringstream s;
+    s << "{\"sets\": " << plants.size() << ", \"aborted\": " << aborted << ", \"recommendation_holds\": " << holds;
+    for (std::size_t i = 0; i < worst.size(); ++i) s << ", \"worst_error_pct_" << q0[i].name << "\": " << num(worst[i]);
+    s << ", \"target_met\": " << yes(met) << ", \"max_duration_s\": " << num(max_duration)
+      << ", \"max_travel_m\": " << num(max_travel) << "}\n";
+    std::fputs(s.str().c_str(), stdout);
+    return met ? 0 : 1;
+  }
+  std::printf(
+      "axis-sim identify --benchmark-sets: %zu plants, %zu aborted, the recommendation satisfies\n"
+      "Eqs. (5)/(6) against the true plant in %zu\n",
+      plants.size(), aborted, holds);
+  std::printf("%-12s %12s %8s   (target)\n", "quantity", "worst error", "at true");
+  for (std::size_t i = 0; i < worst.size(); ++i) {
+    std::printf("%-12s %+10.2f %% %8.3f   (%s %.0f %%)\n", q0[i].name, worst[i], worst_q[i].truth,
+                std::fabs(worst[i]) <= (i < 4 ? 5.0 : 10.0) ? "within" : "OUTSIDE", i < 4 ? 5.0 : 10.0);
+  }
+  std::printf("longest run %.2f s, largest travel %.2f mm; target %s\n", max_duration, max_travel * 1e3,
+              met ? "met" : "MISSED");
+  if (steps) print_step_check(sc, o.cfg.encoder_resolution_m);
+  return met ? 0 : 1;
+}
+
+}  // namespace
+
+int identify_main(int argc, char** argv) {
+  for (int i = 2; i < argc; ++i) {
+    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+      print_help();
+      return 0;
+    }
+  }
+  IdentifyOptions io;
+  std::vector<char*> rest{argv[0], argv[1]};
+  if (auto err = take_identify_flags(argc, argv, io, rest); !err.empty()) {
+    std::fprintf(stderr, "axis-sim identify: %s\n", err.c_str());
+    return 2;
+  }
+  Options o;
+  if (auto err = parse_options(static_cast<int>(rest.size()), rest.data(), 2, o); !err.empty()) {
+    std::fprintf(stderr, "axis-sim identify: %s\n", err.c_str());
+    return 2;
+  }
+  if (auto err = check(o.cfg); !err.empty()) {
+    std::fprintf(stderr, "axis-sim identify: %s\n", err.c_str());
+    return 2;
+  }
+  try {
+    return io.benchmark ? benchmark(o, io.id, io.check_steps) : single(o, io.id, io.check_steps);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "axis-sim identify: %s\n", e.what());
+    return 2;
+  }
 }
 
 }  // namespace axis_sim

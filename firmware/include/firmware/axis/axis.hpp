@@ -6,12 +6,15 @@
 #include <cstdint>
 
 #include "firmware/axis/control_law.hpp"
+#include "firmware/axis/identification.hpp"
 #include "firmware/axis/params.hpp"
 #include "hal/drive.hpp"
 
 namespace firmware::axis {
 
-enum class AxisState : std::uint8_t { disabled = 0, enabled = 1, fault = 2 };
+// identifying: the friction identification drives the axis (start_identification); it ends in disabled (done or
+// aborted) or, on a fault, in fault.
+enum class AxisState : std::uint8_t { disabled = 0, enabled = 1, fault = 2, identifying = 3 };
 
 enum class Fault : std::uint8_t {
   none = 0,
@@ -36,11 +39,12 @@ class Axis {
  public:
   explicit Axis(hal::Drive& drive) noexcept;
 
-  // Validates and applies a parameter set; on error nothing changes.
+  // Validates and applies a parameter set; on error nothing changes. Applying one aborts a running identification.
   ParamError configure(const AxisParams& p) noexcept;
   [[nodiscard]] const AxisParams& params() const noexcept { return params_; }
 
-  // Closed loop from the next tick, holding the current position. Refused (false) while faulted.
+  // Closed loop from the next tick, holding the current position. Refused (false) while faulted. enable() and
+  // disable() abort a running identification.
   bool enable() noexcept;
   void disable() noexcept;
   // Fault -> disabled.
@@ -54,6 +58,13 @@ class Axis {
     hold_on_next_tick_ = false;
   }
 
+  // Friction identification from the next tick (identification.hpp). Refused (false) while faulted (reason
+  // axis_fault) or when the configuration cannot run (see identification().reason). Done or aborted, the axis is
+  // disabled and commands 0.
+  bool start_identification(const IdentificationConfig& cfg) noexcept;
+  void abort_identification() noexcept;
+  [[nodiscard]] const IdentificationResult& identification() const noexcept { return identifier_.result(); }
+
   void tick() noexcept;
 
   [[nodiscard]] AxisState state() const noexcept { return state_; }
@@ -62,12 +73,14 @@ class Axis {
 
  private:
   void enter_fault(Fault f) noexcept;
+  void stop_identification(IdentAbort reason) noexcept;
 
   hal::Drive& drive_;
   AxisParams params_{};
   LawConfig<float> law_{};
   control::VelocityEstimator<float> estimator_{};
   control::Compensator<float> compensator_{};
+  Identifier identifier_{};
   AxisState state_ = AxisState::disabled;
   Fault fault_ = Fault::none;
   bool hold_on_next_tick_ = false;

@@ -1,0 +1,98 @@
+// A saturating fixed-point number for the firmware's fixed-point variant: a 32-bit two's-complement value with Frac
+// fractional bits (Q(31-Frac).Frac). Arithmetic saturates at the range's ends instead of wrapping, rounds to
+// nearest (ties away from zero's neighbour: +half then floor), and never divides: products go through 64 bits and a
+// shift. Conversions from float are for configure time (they round and saturate, NaN becomes 0).
+//
+// The formats the control path uses (docs/fixed-point.md):
+//   Torque = Fixed<16>  Q15.16: +-32768 N, resolution 1.5e-5 N   (u, u_f, u_c, f_o, f_u, limits, bands)
+//   Gain   = Fixed<24>  Q7.24:  +-128 N per count, 6.0e-8        (Kp and Kd scaled to counts)
+// Position errors and count differences are plain int32 counts.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+
+namespace firmware::control {
+
+template <int Frac>
+class Fixed {
+  static_assert(Frac > 0 && Frac < 31, "Q format needs a sign bit and at least one integer bit");
+
+ public:
+  static constexpr int kFracBits = Frac;
+  static constexpr std::int32_t kMaxRaw = std::numeric_limits<std::int32_t>::max();
+  static constexpr std::int32_t kMinRaw = std::numeric_limits<std::int32_t>::min();
+
+  constexpr Fixed() = default;
+  // Integers convert exactly (saturating); 0 and small constants in generic code go through this.
+  constexpr Fixed(int n) noexcept : raw_(saturate(static_cast<std::int64_t>(n) * (std::int64_t{1} << Frac))) {}
+
+  static constexpr Fixed from_raw(std::int32_t raw) noexcept {
+    Fixed f;
+    f.raw_ = raw;
+    return f;
+  }
+  static constexpr Fixed from_int(std::int32_t n) noexcept { return Fixed(static_cast<int>(n)); }
+  static constexpr Fixed from_float(float x) noexcept {
+    if (!(x == x)) return Fixed{};  // NaN
+    const float scaled = x * static_cast<float>(std::int64_t{1} << Frac);
+    if (scaled >= 2147483647.0F) return from_raw(kMaxRaw);
+    if (scaled <= -2147483648.0F) return from_raw(kMinRaw);
+    const float r = scaled >= 0.0F ? scaled + 0.5F : scaled - 0.5F;  // round half away from zero
+    return from_raw(static_cast<std::int32_t>(r));
+  }
+  static constexpr Fixed max() noexcept { return from_raw(kMaxRaw); }
+  static constexpr Fixed min() noexcept { return from_raw(kMinRaw); }
+
+  [[nodiscard]] constexpr std::int32_t raw() const noexcept { return raw_; }
+  [[nodiscard]] constexpr float to_float() const noexcept {
+    return static_cast<float>(raw_) / static_cast<float>(std::int64_t{1} << Frac);
+  }
+
+  friend constexpr Fixed operator+(Fixed a, Fixed b) noexcept {
+    return from_raw(saturate(static_cast<std::int64_t>(a.raw_) + b.raw_));
+  }
+  friend constexpr Fixed operator-(Fixed a, Fixed b) noexcept {
+    return from_raw(saturate(static_cast<std::int64_t>(a.raw_) - b.raw_));
+  }
+  friend constexpr Fixed operator-(Fixed a) noexcept { return from_raw(saturate(-static_cast<std::int64_t>(a.raw_))); }
+  friend constexpr Fixed operator*(Fixed a, Fixed b) noexcept {
+    return from_raw(saturate(round_shift(static_cast<std::int64_t>(a.raw_) * b.raw_, Frac)));
+  }
+  friend constexpr bool operator==(Fixed a, Fixed b) noexcept { return a.raw_ == b.raw_; }
+  friend constexpr auto operator<=>(Fixed a, Fixed b) noexcept { return a.raw_ <=> b.raw_; }
+
+  // Shift right by s with round-to-nearest (+half, then an arithmetic shift: floor in C++20).
+  static constexpr std::int64_t round_shift(std::int64_t x, int s) noexcept {
+    if (s <= 0) return x;
+    // x + half cannot overflow for the products used here: |x| <= 2^62.
+    return (x + (std::int64_t{1} << (s - 1))) >> s;
+  }
+  static constexpr std::int32_t saturate(std::int64_t x) noexcept {
+    if (x > kMaxRaw) return kMaxRaw;
+    if (x < kMinRaw) return kMinRaw;
+    return static_cast<std::int32_t>(x);
+  }
+
+ private:
+  std::int32_t raw_ = 0;
+};
+
+using Torque = Fixed<16>;
+using Gain = Fixed<24>;
+
+// Mixed products for the PD law, into Q15.16: a gain (Q7.24) times a count (int32), or times a Q15.16 value.
+constexpr Torque mul(Gain gain, std::int32_t counts) noexcept {
+  const std::int64_t p = static_cast<std::int64_t>(gain.raw()) * counts;
+  return Torque::from_raw(Torque::saturate(Torque::round_shift(p, Gain::kFracBits - Torque::kFracBits)));
+}
+constexpr Torque mul(Gain gain, Torque x) noexcept {
+  const std::int64_t p = static_cast<std::int64_t>(gain.raw()) * x.raw();
+  return Torque::from_raw(Torque::saturate(Torque::round_shift(p, Gain::kFracBits)));
+}
+
+// The same operations in float, so that the laws are written once for both.
+constexpr float mul(float gain, std::int32_t counts) noexcept { return gain * static_cast<float>(counts); }
+constexpr float mul(float gain, float x) noexcept { return gain * x; }
+
+}  // namespace firmware::control
