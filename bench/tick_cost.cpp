@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "firmware/axis/axis.hpp"
+#include "firmware/axis/control_law.hpp"
 
 namespace {
 
@@ -27,23 +28,73 @@ struct ReplayDrive final : hal::Drive {
   void command_torque(float c) noexcept override { sink += c; }
 };
 
+ReplayDrive drive;
+
+// Instructions are counted inside firmware::axis::BasicAxis<N>::tick() (tools/bench).
+template <typename N>
+double run(const firmware::axis::AxisParams& p, long n) {
+  static firmware::axis::BasicAxis<N> axis(drive);
+  if (axis.configure(p) != firmware::axis::ParamError::ok) return -1.0;
+  axis.enable();
+  axis.set_target_counts(1000);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long k = 0; k < n; ++k) axis.tick();
+  const auto t1 = std::chrono::steady_clock::now();
+  return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(n);
+}
+
+// PD plus compensator alone (control_law.hpp), kept out of line so that callgrind can count it by name.
+template <typename N>
+[[gnu::noinline]] typename N::Value law_step(const firmware::axis::LawConfig<N>& c,
+                                             firmware::control::Compensator<N>& comp, std::int32_t e,
+                                             std::int32_t delta) {
+  const int s = delta > 0 ? 1 : (delta < 0 ? -1 : 0);
+  return firmware::axis::control_law(c, comp, e, N::from_counts(delta), s).u_c;
+}
+
+template <typename N>
+double run_law(const firmware::axis::AxisParams& p, long n) {
+  firmware::axis::LawConfig<N> c;
+  c.kp_per_count = N::gain(p.gains.kp * p.metres_per_count);
+  c.kd_per_cpw = N::gain(p.gains.kd * p.metres_per_count * p.control_rate_hz);
+  c.torque_limit = N::value(p.torque_limit);
+  firmware::control::Compensator<N> comp;
+  comp.configure(p.compensator, p.control_rate_hz, 1.0F / (p.metres_per_count * p.control_rate_hz));
+  float sum = 0.0F;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long k = 0; k < n; ++k) {
+    const auto i = static_cast<std::size_t>(k & (kTrace - 1));
+    const std::int32_t pos = drive.trace[i];
+    const std::int32_t prev = drive.trace[(i + kTrace - 1) & (kTrace - 1)];
+    sum += N::to_float(law_step<N>(c, comp, 1000 - pos, pos - prev));
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  drive.sink += sum;
+  return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(n);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   long n = 100000;
   const char* kind = "proposed";
+  bool fixed = false;
+  bool law_only = false;
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--help")) {
       std::printf(
           "usage: tick-cost [--ticks N] [--compensator none|conventional|kubo|proposed|proposed-sampled]\n"
+          "                 [--numeric float|fixed] [--law-only]\n"
+          "--law-only: PD plus compensator alone (law_step), without feedback, estimator and drive calls.\n"
           "Runs the firmware tick N times (default 100000) against a replayed encoder trace and prints ns/tick.\n"
           "Under callgrind (see tools/bench) it gives instructions per tick.\n");
       return 0;
     }
     if (!std::strcmp(argv[a], "--ticks") && a + 1 < argc) n = std::atol(argv[++a]);
     if (!std::strcmp(argv[a], "--compensator") && a + 1 < argc) kind = argv[++a];
+    if (!std::strcmp(argv[a], "--numeric") && a + 1 < argc) fixed = !std::strcmp(argv[++a], "fixed");
+    if (!std::strcmp(argv[a], "--law-only")) law_only = true;
   }
-  static ReplayDrive drive;
   // A step towards 1000 counts that ends hopping around the target: moving, stuck, both signs of u and v.
   for (int k = 0; k < kTrace; ++k) {
     const int settle = k < 200 ? k * 5 : 1000 + ((k / 7) % 3) - 1;
@@ -61,15 +112,12 @@ int main(int argc, char** argv) {
   p.compensator.kubo_threshold_mps = 1e-3F;
   p.compensator.fo_pos = p.compensator.fo_neg = 19.5F;
   p.compensator.fu_pos = p.compensator.fu_neg = 5.0F;
-  static firmware::axis::Axis axis(drive);
-  if (axis.configure(p) != firmware::axis::ParamError::ok) return 1;
-  axis.enable();
-  axis.set_target_counts(1000);
-  const auto t0 = std::chrono::steady_clock::now();
-  for (long k = 0; k < n; ++k) axis.tick();
-  const auto t1 = std::chrono::steady_clock::now();
-  const double ns = std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(n);
-  std::printf("tick-cost: compensator %s, %ld ticks, %.1f ns/tick (checksum %g)\n", kind, n, ns,
-              static_cast<double>(drive.sink));
+  using firmware::control::FixedNumeric;
+  using firmware::control::FloatNumeric;
+  const double ns = law_only ? (fixed ? run_law<FixedNumeric>(p, n) : run_law<FloatNumeric>(p, n))
+                             : (fixed ? run<FixedNumeric>(p, n) : run<FloatNumeric>(p, n));
+  if (ns < 0) return 1;
+  std::printf("tick-cost: compensator %s, numeric %s, %ld ticks, %.1f ns/tick (checksum %g)\n", kind,
+              fixed ? "fixed" : "float", n, ns, static_cast<double>(drive.sink));
   return 0;
 }

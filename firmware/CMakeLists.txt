@@ -2,7 +2,19 @@
 add_library(axis_firmware STATIC
   src/axis.cpp
   src/identification.cpp
-  src/params.cpp)
+  src/params.cpp
+  src/stability.cpp
+  src/stability_report.cpp)
 target_include_directories(axis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(axis_firmware PUBLIC axis_hal)
 target_compile_options(axis_firmware PRIVATE -fno-exceptions -fno-rtti -Wdouble-promotion)
+
+# Which number type the firmware's control path runs (firmware::axis::Axis): float (the Cortex-M4F's FPU) or fixed
+# (Q15.16 forces, Q7.24 gains; docs/fixed-point.md). Both instantiations are always compiled; this picks the default.
+set(AXIS_NUMERIC float CACHE STRING "Number type of the control path: float or fixed")
+set_property(CACHE AXIS_NUMERIC PROPERTY STRINGS float fixed)
+if(AXIS_NUMERIC STREQUAL "fixed")
+  target_compile_definitions(axis_firmware PUBLIC AXIS_NUMERIC_FIXED)
+elseif(NOT AXIS_NUMERIC STREQUAL "float")
+  message(FATAL_ERROR "AXIS_NUMERIC must be float or fixed, not '${AXIS_NUMERIC}'")
+endif()

@@ -31,6 +31,14 @@ TEST_CASE("closed loop: the same scenario at two integration steps agrees to wel
       // (1e-6 against 1e-7 s as well: it is the loop's sensitivity, not the integrator's error), and meet again at
       // rest. The plant alone agrees to 1e-8 counts (test_plant.cpp).
       const bool chattering = std::string(sensor) == "ideal" && pc.name == "proposed";
+      // A limit cycle runs on for the whole run, and sooner or later passes within 1e-11 m of an encoder edge,
+      // where a 1e-11 m difference flips a count and the runs part (measured: over_kubo at 2e-5 and 1e-5 s parts
+      // from 1e-7 s where the position is 0.50002 counts). There the verdict and the cycle's size must agree.
+      if (ma.limit_cycle) {
+        CHECK(mb.limit_cycle);
+        CHECK(ma.peak_to_peak_m == Approx(mb.peak_to_peak_m).epsilon(0.1));
+        continue;
+      }
       CHECK(worst < (chattering ? 0.5e-6 : 0.01e-6));
       CHECK(std::fabs(a.y.back() - b.y.back()) < 0.01e-6);
       CHECK(ma.limit_cycle == mb.limit_cycle);

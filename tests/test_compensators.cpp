@@ -103,11 +103,11 @@ TEST_CASE("compensate() dispatches on the kind", "[compensator]") {
   p.fu_pos = p.fu_neg = 5.0F;
   const auto x = in(+1, 0);  // at rest, u > 0
   p.kind = CompensatorKind::none;
-  CHECK(compensate(p, x) == 0.0F);
+  CHECK(compensate<FloatNumeric>(p, x) == 0.0F);
   p.kind = CompensatorKind::conventional;
-  CHECK(compensate(p, x) == 0.0F);  // sgn(0) = 0
+  CHECK(compensate<FloatNumeric>(p, x) == 0.0F);  // sgn(0) = 0
   p.kind = CompensatorKind::kubo;
-  CHECK(compensate(p, x) == 14.0F);  // sign of u
+  CHECK(compensate<FloatNumeric>(p, x) == 14.0F);  // sign of u
   p.kind = CompensatorKind::proposed;
-  CHECK(compensate(p, x) == 19.5F);  // Eq. (4) row 1
+  CHECK(compensate<FloatNumeric>(p, x) == 19.5F);  // Eq. (4) row 1
 }

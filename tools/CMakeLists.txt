@@ -1,1 +1,2 @@
 add_subdirectory(axis_sim)
+add_subdirectory(axis_stability)

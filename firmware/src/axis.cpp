@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 namespace firmware::axis {
 
@@ -24,24 +25,56 @@ const char* to_string(Fault f) noexcept {
   return "unknown";
 }
 
-Axis::Axis(hal::Drive& drive) noexcept : drive_(drive) { configure(AxisParams{}); }
+template <typename N>
+BasicAxis<N>::BasicAxis(hal::Drive& drive) noexcept : drive_(drive) {
+  configure(AxisParams{});
+}
 
-ParamError Axis::configure(const AxisParams& p) noexcept {
+namespace {
+
+// The fixed-point formats' ranges (fixed.hpp): gains in Q7.24, forces in Q15.16. float has no such limit.
+template <typename N>
+bool fits_number_type(const AxisParams& p) noexcept {
+  if constexpr (std::is_same_v<N, control::FloatNumeric>) {
+    return true;
+  } else {
+    const float window = static_cast<float>(p.velocity.window_ticks);
+    const float kp = p.gains.kp * p.metres_per_count;
+    const float kd = p.gains.kd * p.metres_per_count * p.control_rate_hz / window;
+    const auto& c = p.compensator;
+    float largest_force = p.torque_limit;
+    for (float f : {c.conventional_f_pos, c.conventional_f_neg, c.fo_pos, c.fo_neg, c.fu_pos, c.fu_neg, p.u_zero_band,
+                    c.breakaway_margin_N, c.breakaway_backoff_N}) {
+      if (f > largest_force) largest_force = f;
+    }
+    return kp < 127.0F && kd < 127.0F && largest_force < 32000.0F;
+  }
+}
+
+}  // namespace
+
+template <typename N>
+ParamError BasicAxis<N>::configure(const AxisParams& p) noexcept {
   const ParamError e = validate(p);
   if (e != ParamError::ok) return e;
+  if (!fits_number_type<N>(p)) return ParamError::fixed_range;
   stop_identification(IdentAbort::reconfigured);  // it planned with the old scale, rate and limits
   params_ = p;
-  law_.metres_per_count = p.metres_per_count;
-  law_.gains = p.gains;
+  // The law in counts and counts per velocity window (control_law.hpp): scale the SI gains once, here.
+  const float window = static_cast<float>(p.velocity.window_ticks);
+  law_.kp_per_count = N::gain(p.gains.kp * p.metres_per_count);
+  law_.kd_per_cpw = N::gain(p.gains.kd * p.metres_per_count * p.control_rate_hz / window);
   law_.target_band_counts = p.target_band_counts;
-  compensator_.configure(p.compensator, p.control_rate_hz);
-  law_.u_zero_band = p.u_zero_band;
-  law_.torque_limit = p.torque_limit;
-  estimator_.configure(p.velocity, p.metres_per_count * p.control_rate_hz);
+  law_.u_zero_band = N::value(p.u_zero_band);
+  law_.torque_limit = N::value(p.torque_limit);
+  cpw_to_mps_ = p.metres_per_count * p.control_rate_hz / window;
+  compensator_.configure(p.compensator, p.control_rate_hz, 1.0F / cpw_to_mps_);
+  estimator_.configure(p.velocity);
   return ParamError::ok;
 }
 
-bool Axis::enable() noexcept {
+template <typename N>
+bool BasicAxis<N>::enable() noexcept {
   if (state_ == AxisState::fault) return false;
   stop_identification(IdentAbort::commanded);
   if (state_ != AxisState::enabled) {
@@ -52,12 +85,14 @@ bool Axis::enable() noexcept {
   return true;
 }
 
-void Axis::disable() noexcept {
+template <typename N>
+void BasicAxis<N>::disable() noexcept {
   stop_identification(IdentAbort::commanded);
   if (state_ != AxisState::fault) state_ = AxisState::disabled;
 }
 
-bool Axis::start_identification(const IdentificationConfig& cfg) noexcept {
+template <typename N>
+bool BasicAxis<N>::start_identification(const IdentificationConfig& cfg) noexcept {
   if (state_ == AxisState::fault) {
     identifier_.refuse(IdentAbort::axis_fault);
     return false;
@@ -70,23 +105,29 @@ bool Axis::start_identification(const IdentificationConfig& cfg) noexcept {
   return true;
 }
 
-void Axis::abort_identification() noexcept { stop_identification(IdentAbort::commanded); }
+template <typename N>
+void BasicAxis<N>::abort_identification() noexcept {
+  stop_identification(IdentAbort::commanded);
+}
 
-void Axis::stop_identification(IdentAbort reason) noexcept {
+template <typename N>
+void BasicAxis<N>::stop_identification(IdentAbort reason) noexcept {
   if (state_ != AxisState::identifying) return;
   identifier_.abort(reason);
   state_ = AxisState::disabled;
   drive_.command_torque(0.0F);
 }
 
-void Axis::clear_fault() noexcept {
+template <typename N>
+void BasicAxis<N>::clear_fault() noexcept {
   if (state_ != AxisState::fault) return;
   fault_ = Fault::none;
   state_ = AxisState::disabled;
   estimator_.reset();
 }
 
-ParamError Axis::set_target_m(float target_m) noexcept {
+template <typename N>
+ParamError BasicAxis<N>::set_target_m(float target_m) noexcept {
   if (!std::isfinite(target_m)) return ParamError::target;
   const float counts = std::nearbyint(target_m / params_.metres_per_count);
   // 2^31 is exactly representable; the largest float below it converts safely.
@@ -95,13 +136,15 @@ ParamError Axis::set_target_m(float target_m) noexcept {
   return ParamError::ok;
 }
 
-void Axis::enter_fault(Fault f) noexcept {
+template <typename N>
+void BasicAxis<N>::enter_fault(Fault f) noexcept {
   state_ = AxisState::fault;
   fault_ = f;
   drive_.command_torque(0.0F);
 }
 
-void Axis::tick() noexcept {
+template <typename N>
+void BasicAxis<N>::tick() noexcept {
   const hal::Feedback fb = drive_.read_feedback();
   telemetry_.tick++;
   if (!fb.valid) {
@@ -113,14 +156,16 @@ void Axis::tick() noexcept {
   }
   telemetry_.position_counts = fb.position_counts;
 
-  // Velocity estimate (tracked also while disabled, so enabling starts from a true estimate).
-  control::VelocityEstimate<float> v = estimator_.update(fb.position_counts);
+  // Velocity estimate (tracked also while disabled, so enabling starts from a true estimate), in counts per window.
+  const control::CountVelocity cv = estimator_.update(fb.position_counts);
+  V velocity = N::from_counts(cv.delta_counts);
+  int v_sign = cv.sign;
   if (params_.velocity_source == VelocitySource::drive && fb.velocity_valid) {
-    v.velocity_mps = fb.velocity_mps;
-    v.sign = control::sign_with_band(fb.velocity_mps, params_.velocity_zero_band_mps);
+    velocity = N::value(fb.velocity_mps / cpw_to_mps_);
+    v_sign = control::sign_with_band(fb.velocity_mps, params_.velocity_zero_band_mps);
   }
-  telemetry_.velocity_mps = v.velocity_mps;
-  telemetry_.v_sign = v.sign;
+  telemetry_.velocity_mps = N::to_float(velocity) * cpw_to_mps_;
+  telemetry_.v_sign = v_sign;
 
   if (state_ == AxisState::identifying) {
     // The identifier limits its command to min(its maximum, torque_limit) and checks it is finite.
@@ -149,13 +194,17 @@ void Axis::tick() noexcept {
   if (e64 > std::numeric_limits<std::int32_t>::max()) e64 = std::numeric_limits<std::int32_t>::max();
   if (e64 < std::numeric_limits<std::int32_t>::min()) e64 = std::numeric_limits<std::int32_t>::min();
 
-  const LawOutput<float> out = control_law(law_, compensator_, static_cast<std::int32_t>(e64), v);
-  telemetry_.law = out;
-  if (!std::isfinite(out.u_c)) {
+  const LawOutput<V> out = control_law(law_, compensator_, static_cast<std::int32_t>(e64), velocity, v_sign);
+  telemetry_.law = {N::to_float(out.u), N::to_float(out.u_f), N::to_float(out.u_c), out.u_sign, out.saturated};
+  if (!std::isfinite(telemetry_.law.u_c)) {  // only float can get here; fixed point saturates
     enter_fault(Fault::non_finite_output);
     return;
   }
-  drive_.command_torque(out.u_c);
+  drive_.command_torque(telemetry_.law.u_c);
 }
+
+// The two instantiations: the firmware image uses DefaultNumeric (build option AXIS_NUMERIC), axis-sim either.
+template class BasicAxis<control::FloatNumeric>;
+template class BasicAxis<control::FixedNumeric>;
 
 }  // namespace firmware::axis

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "firmware/stability/stability.hpp"
+
 namespace firmware::axis {
 namespace {
 
@@ -23,8 +25,22 @@ const char* to_string(ParamError e) noexcept {
     case ParamError::torque_limit: return "torque limit must be finite and in (0, 1e6]";
     case ParamError::target: return "target must be finite and inside the 32-bit count range";
     case ParamError::target_band: return "target band must be in [0, 1e6] counts";
+    case ParamError::fixed_range:
+      return "fixed point: Kp*metres_per_count and Kd*metres_per_count*rate/window must be below 127 N/count, forces "
+             "below 32000 N";
     case ParamError::breakaway_ramp:
       return "break-away ramp must be in [0, 1e9] N/s, its margin and backoff in [0, 1e6] N";
+    case ParamError::plant_model: return "plant model: J and Kt must be finite and in (0, 1e9], B in [0, 1e9]";
+    case ParamError::stability_settings:
+      return "stability settings: delay_ticks must be in [0, 8], min_k2 finite and in [1, 1e6]";
+    case ParamError::eq7_violated:
+      return "Eq. (7) violated: (J*Kp - B*Kd)/(Kt*Kd^2) must be <= 1 (circle criterion, continuous loop)";
+    case ParamError::sampled_unstable:
+      return "sampled linear loop unstable at the control rate (k = 1): lower the gains, raise the rate or shorten "
+             "the velocity window";
+    case ParamError::sector_too_small:
+      return "sampled loop: the sector [1, k2] certified by the discrete circle criterion has k2 below "
+             "stability.min_k2 (default 2)";
   }
   return "unknown error";
 }
@@ -63,7 +79,15 @@ ParamError validate(const AxisParams& p) noexcept {
   if (!in_range(p.u_zero_band, 0.0F, 1e6F)) return ParamError::u_zero_band;
   if (p.target_band_counts < 0 || p.target_band_counts > 1000000) return ParamError::target_band;
   if (!in_range(p.torque_limit, 1e-9F, 1e6F)) return ParamError::torque_limit;
-  return ParamError::ok;
+  if (!in_range(p.plant.J_kg, 1e-9F, 1e9F) || !in_range(p.plant.B_Nspm, 0.0F, 1e9F) ||
+      !in_range(p.plant.Kt, 1e-9F, 1e9F)) {
+    return ParamError::plant_model;
+  }
+  const auto& s = p.stability;
+  if (s.delay_ticks < 0 || s.delay_ticks > StabilitySettings::kMaxDelayTicks || !in_range(s.min_k2, 1.0F, 1e6F)) {
+    return ParamError::stability_settings;
+  }
+  return s.check ? stability::check(p) : ParamError::ok;
 }
 
 }  // namespace firmware::axis

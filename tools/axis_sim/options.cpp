@@ -120,6 +120,13 @@ const std::vector<Param>& table() {
       num("torque-limit", "N", "clamp on |u_c| (drive and firmware)", {&SimConfig::torque_limit}),
       // Controller.
       num("control-rate", "Hz", "rate of the firmware tick", {&SimConfig::control_rate_hz}),
+      integer("stability-check", "0|1", "1: the firmware refuses gains its stability certificate fails",
+              &SimConfig::stability_check),
+      integer("delay-ticks", "ticks", "loop delay the certificate assumes (0 in process, 1 over CAN)",
+              &SimConfig::delay_ticks),
+      num("min-k2", "1", "smallest certified sector [1, k2] the firmware accepts", {&SimConfig::min_k2}),
+      word("numeric", "", "the firmware's number type: float | fixed (Q15.16 forces, Q7.24 gains)",
+           &SimConfig::numeric),
       num("Kp", "N/m", "proportional gain, Eq. (11)", {&SimConfig::kp}),
       num("Kd", "N*s/m", "derivative gain, Eq. (11)", {&SimConfig::kd}),
       word("compensator", "",

@@ -8,8 +8,10 @@
 
 namespace axis_sim {
 
-Metrics run_case(const SimConfig& cfg, Series* series) {
-  if (const std::string err = check(cfg); !err.empty()) throw std::invalid_argument(err);
+namespace {
+
+template <typename Numeric>
+Metrics run_with(const SimConfig& cfg, Series* series) {
   const bool exact = cfg.compensator == "exact";
   const bool ideal = cfg.sensor == "ideal";
 
@@ -22,7 +24,7 @@ Metrics run_case(const SimConfig& cfg, Series* series) {
   dp.report_velocity = ideal;
   sim_hal::SimDrive drive(plant, dp);
 
-  firmware::axis::Axis axis(drive);
+  firmware::axis::BasicAxis<Numeric> axis(drive);
   if (axis.configure(to_axis_params(cfg)) != firmware::axis::ParamError::ok) {
     throw std::invalid_argument("firmware refused the parameters");
   }
@@ -63,6 +65,14 @@ Metrics run_case(const SimConfig& cfg, Series* series) {
     if (k < n) drive.advance(dt);
   }
   return compute_metrics(t, y, v, cfg.step_m, cfg.encoder_resolution_m);
+}
+
+}  // namespace
+
+Metrics run_case(const SimConfig& cfg, Series* series) {
+  if (const std::string err = check(cfg); !err.empty()) throw std::invalid_argument(err);
+  if (cfg.numeric == "fixed") return run_with<firmware::control::FixedNumeric>(cfg, series);
+  return run_with<firmware::control::FloatNumeric>(cfg, series);
 }
 
 }  // namespace axis_sim

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "firmware/stability/stability.hpp"
+
 namespace axis_sim {
 namespace {
 
@@ -24,6 +26,7 @@ std::string check(const SimConfig& c) {
   if (!finite_in(f.time_variation, 0.0, 0.9)) return "friction-time-variation must be in [0, 0.9]";
   if (!finite_in(f.time_period_s, 1e-3, 1e9)) return "friction-time-period must be in [1e-3, 1e9] s";
   if (c.sensor != "encoder" && c.sensor != "ideal") return "sensor must be encoder or ideal";
+  if (c.numeric != "float" && c.numeric != "fixed") return "numeric must be float or fixed";
   if (!finite_in(c.encoder_resolution_m, 1e-9, 1e-3)) return "encoder-resolution must be in [1e-9, 1e-3] m";
   if (!finite_in(c.torque_limit, 1e-6, 1e6)) return "torque-limit must be in (0, 1e6] N";
   if (!finite_in(c.control_rate_hz, 10.0, 1e6)) return "control-rate must be in [10, 1e6] Hz";
@@ -36,7 +39,16 @@ std::string check(const SimConfig& c) {
   if (!finite_in(c.duration_s, 0.6, 3600.0)) return "duration must be in [0.6, 3600] s (metrics use the last 0.5 s)";
   const double range_m = c.sensor == "ideal" ? c.ideal_resolution_m * 2e9 : c.encoder_resolution_m * 2e9;
   if (std::fabs(c.step_m) * 1.5 > range_m) return "step too large for the 32-bit position count";
-  const auto e = firmware::axis::validate(to_axis_params(c));
+  const auto a = to_axis_params(c);
+  const auto e = firmware::axis::validate(a);
+  if (e == firmware::axis::ParamError::eq7_violated || e == firmware::axis::ParamError::sampled_unstable ||
+      e == firmware::axis::ParamError::sector_too_small) {
+    char report[1024];  // the certificate's figures (tools/axis-stability prints the same)
+    firmware::stability::format(firmware::stability::analyse(a), report, sizeof report);
+    std::string text = std::string("the firmware's stability certificate refuses the parameters:\n") + report;
+    if (!text.empty() && text.back() == '\n') text.pop_back();
+    return text;
+  }
   if (e != firmware::axis::ParamError::ok) return firmware::axis::to_string(e);
   return {};
 }
@@ -71,6 +83,11 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   a.velocity.zero_band_counts = c.velocity_zero_band_counts;
   a.u_zero_band = static_cast<float>(c.u_zero_band);
   a.torque_limit = static_cast<float>(c.torque_limit);
+  // The stability certificate is computed for the simulated plant (SimDrive has no transport delay: d = 0 by default).
+  a.plant = {static_cast<float>(c.plant.J_kg), static_cast<float>(c.plant.B_Nspm), static_cast<float>(c.plant.Kt)};
+  a.stability.check = c.stability_check != 0;
+  a.stability.delay_ticks = c.delay_ticks;
+  a.stability.min_k2 = static_cast<float>(c.min_k2);
   return a;
 }
 

@@ -20,6 +20,12 @@ struct SimConfig {
   double torque_limit = 100.0;         // N (command units with Kt = 1): drive and firmware clamp
   // Controller.
   double control_rate_hz = 1000.0;
+  std::string numeric = "float";
+  // The firmware's stability certificate (docs/stability.md); defaults are the firmware's.
+  int stability_check = firmware::axis::StabilitySettings{}.check ? 1 : 0;
+  int delay_ticks = firmware::axis::StabilitySettings{}.delay_ticks;
+  double min_k2 =
+      firmware::axis::StabilitySettings{}.min_k2;  // the control path's number type: float | fixed (Q15.16 / Q7.24)
   double kp = 2.825e4;
   double kd = 474.0;
   std::string compensator = "proposed";  // none | exact | conventional | kubo | proposed | proposed-sampled

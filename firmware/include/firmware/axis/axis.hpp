@@ -8,6 +8,8 @@
 #include "firmware/axis/control_law.hpp"
 #include "firmware/axis/identification.hpp"
 #include "firmware/axis/params.hpp"
+#include "firmware/control/numeric.hpp"
+#include "firmware/control/velocity_estimator.hpp"
 #include "hal/drive.hpp"
 
 namespace firmware::axis {
@@ -35,9 +37,12 @@ struct Telemetry {
   LawOutput<float> law{};
 };
 
-class Axis {
+// N: the number policy of the control path (control/numeric.hpp). `Axis` is the build's default.
+template <typename N>
+class BasicAxis {
  public:
-  explicit Axis(hal::Drive& drive) noexcept;
+  using V = typename N::Value;
+  explicit BasicAxis(hal::Drive& drive) noexcept;
 
   // Validates and applies a parameter set; on error nothing changes. Applying one aborts a running identification.
   ParamError configure(const AxisParams& p) noexcept;
@@ -77,9 +82,10 @@ class Axis {
 
   hal::Drive& drive_;
   AxisParams params_{};
-  LawConfig<float> law_{};
-  control::VelocityEstimator<float> estimator_{};
-  control::Compensator<float> compensator_{};
+  LawConfig<N> law_{};
+  float cpw_to_mps_ = 0.0F;  // one count per velocity window, in m/s
+  control::VelocityEstimator estimator_{};
+  control::Compensator<N> compensator_{};
   Identifier identifier_{};
   AxisState state_ = AxisState::disabled;
   Fault fault_ = Fault::none;
@@ -87,5 +93,9 @@ class Axis {
   std::int32_t target_counts_ = 0;
   Telemetry telemetry_{};
 };
+
+extern template class BasicAxis<control::FloatNumeric>;
+extern template class BasicAxis<control::FixedNumeric>;
+using Axis = BasicAxis<control::DefaultNumeric>;
 
 }  // namespace firmware::axis

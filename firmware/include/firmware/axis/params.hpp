@@ -15,6 +15,22 @@ enum class VelocitySource : std::uint8_t {
   drive = 1,               // the drive's own velocity (hal::Feedback::velocity_mps), e.g. an ideal sensor
 };
 
+// The nominal plant J*dv/dt = Kt*u_n - B*v that the stability certificate is computed for (docs/stability.md).
+// Defaults: the paper's. Only the certificate uses it; the tick does not.
+struct PlantModel {
+  float J_kg = 2.0F;    // kg, in (0, 1e9]
+  float B_Nspm = 1.0F;  // kg/s, in [0, 1e9]
+  float Kt = 1.0F;      // drive force per command unit, in (0, 1e9]
+};
+
+// The stability certificate that validate() applies (firmware/stability/stability.hpp, docs/stability.md).
+struct StabilitySettings {
+  static constexpr int kMaxDelayTicks = 8;
+  bool check = true;    // false: skip the certificate (experiments only; the range checks still apply)
+  int delay_ticks = 0;  // d: 0 in process (SimDrive), 1 over CAN in cyclic synchronous mode; [0, kMaxDelayTicks]
+  float min_k2 = 2.0F;  // the sampled loop must be certified for the sector [1, k2] with k2 >= this; [1, 1e6]
+};
+
 struct AxisParams {
   float control_rate_hz = 1000.0F;
   float metres_per_count = 1e-6F;  // encoder resolution
@@ -28,6 +44,8 @@ struct AxisParams {
   // unchanged; only the compensator's branch is.
   std::int32_t target_band_counts = 0;
   float torque_limit = 100.0F;  // |u_c| is clamped to this (controller units; N with Kt = 1)
+  PlantModel plant{};
+  StabilitySettings stability{};
 };
 
 // Why a parameter set was refused. The previous parameters stay in force.
@@ -45,9 +63,17 @@ enum class ParamError : std::uint8_t {
   target,              // a target position not finite or outside the 32-bit count range
   target_band,         // target_band_counts outside [0, 1e6]
   breakaway_ramp,      // breakaway ramp outside [0, 1e9] N/s, or its margin or backoff outside [0, 1e6] N
+  fixed_range,         // fixed-point build: a scaled gain outside +-127 N/count or a force outside +-32000 N
+  plant_model,         // J or Kt not finite or outside (0, 1e9], B not finite or outside [0, 1e9]
+  stability_settings,  // delay_ticks outside [0, kMaxDelayTicks], min_k2 not finite or outside [1, 1e6]
+  // The stability certificate (checked last; stability::format gives the figures):
+  eq7_violated,      // (J*Kp - B*Kd)/(Kt*Kd^2) > 1: the continuous loop is not certified (Eq. 7)
+  sampled_unstable,  // the sampled linear loop is unstable at the control rate (k = 1)
+  sector_too_small,  // the discrete circle criterion certifies [1, k2] with k2 < stability.min_k2
 };
 
 const char* to_string(ParamError e) noexcept;
+// Range checks in field order, then (unless stability.check is false) the stability certificate.
 ParamError validate(const AxisParams& p) noexcept;
 
 }  // namespace firmware::axis

@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include "firmware/control/numeric.hpp"
+
 namespace firmware::control {
 
 enum class CompensatorKind : std::uint8_t {
@@ -17,10 +19,10 @@ enum class CompensatorKind : std::uint8_t {
 
 template <typename T>
 struct CompensatorInput {
-  T u{};             // PD output
-  int u_sign = 0;    // sampled sign of u
-  T velocity_mps{};  // velocity estimate
-  int v_sign = 0;    // sampled sign of v
+  T u{};           // PD output
+  int u_sign = 0;  // sampled sign of u
+  T velocity{};    // velocity estimate (in the loop: counts per velocity window)
+  int v_sign = 0;  // sampled sign of v
 };
 
 template <typename T>
@@ -46,9 +48,9 @@ template <typename T>
 struct KuboCompensator {
   T f_pos{};
   T f_neg{};
-  T threshold_mps{};
+  T threshold{};  // in the units of CompensatorInput::velocity
   constexpr T operator()(const CompensatorInput<T>& in) const noexcept {
-    const bool fast = in.velocity_mps > threshold_mps || in.velocity_mps < -threshold_mps;
+    const bool fast = in.velocity > threshold || in.velocity < -threshold;
     const int s = fast ? in.v_sign : in.u_sign;
     if (s > 0) return f_pos;
     if (s < 0) return -f_neg;
@@ -207,27 +209,31 @@ class SampledProposedCompensator {
 };
 
 // The selected compensator: a switch on the kind, no virtual call, no heap. Holds the little state a sampled-data
-// refinement needs.
-template <typename T>
+// refinement needs. N is the number policy (numeric.hpp); the parameters are the user's, in float and SI units, and
+// are converted here once, at configure time.
+template <typename N>
 class Compensator {
  public:
-  constexpr void configure(const CompensatorParams<T>& p, T control_rate_hz) noexcept {
-    p_ = p;
+  using T = typename N::Value;
+
+  // mps_to_velocity: the factor from m/s to the loop's velocity unit (counts per velocity window).
+  constexpr void configure(const CompensatorParams<float>& p, float control_rate_hz, float mps_to_velocity) noexcept {
+    kind_ = p.kind;
+    conventional_ = {N::value(p.conventional_f_pos), N::value(p.conventional_f_neg)};
+    kubo_ = {conventional_.f_pos, conventional_.f_neg, N::value(p.kubo_threshold_mps * mps_to_velocity)};
+    proposed_ = {N::value(p.fo_pos), N::value(p.fo_neg), N::value(p.fu_pos), N::value(p.fu_neg)};
     sampled_ = SampledProposedCompensator<T>(
-        ProposedCompensator<T>{p.fo_pos, p.fo_neg, p.fu_pos, p.fu_neg},
-        SampledProposedConfig<T>{p.breakaway_ramp_Nps / control_rate_hz, p.breakaway_margin_N, p.breakaway_backoff_N,
-                                 p.breakaway_pulsed});
+        proposed_,
+        SampledProposedConfig<T>{N::value(p.breakaway_ramp_Nps / control_rate_hz), N::value(p.breakaway_margin_N),
+                                 N::value(p.breakaway_backoff_N), p.breakaway_pulsed});
   }
   constexpr void reset() noexcept { sampled_.reset(); }
-  [[nodiscard]] constexpr const CompensatorParams<T>& params() const noexcept { return p_; }
 
   constexpr T operator()(const CompensatorInput<T>& in) noexcept {
-    switch (p_.kind) {
-      case CompensatorKind::conventional:
-        return ConventionalCompensator<T>{p_.conventional_f_pos, p_.conventional_f_neg}(in);
-      case CompensatorKind::kubo:
-        return KuboCompensator<T>{p_.conventional_f_pos, p_.conventional_f_neg, p_.kubo_threshold_mps}(in);
-      case CompensatorKind::proposed: return ProposedCompensator<T>{p_.fo_pos, p_.fo_neg, p_.fu_pos, p_.fu_neg}(in);
+    switch (kind_) {
+      case CompensatorKind::conventional: return conventional_(in);
+      case CompensatorKind::kubo: return kubo_(in);
+      case CompensatorKind::proposed: return proposed_(in);
       case CompensatorKind::proposed_sampled: return sampled_(in);
       case CompensatorKind::none: break;
     }
@@ -235,16 +241,20 @@ class Compensator {
   }
 
  private:
-  CompensatorParams<T> p_{};
+  CompensatorKind kind_ = CompensatorKind::none;
+  ConventionalCompensator<T> conventional_{};
+  KuboCompensator<T> kubo_{};
+  ProposedCompensator<T> proposed_{};
   SampledProposedCompensator<T> sampled_{};
 };
 
-// Stateless dispatch for the memoryless kinds (tests, analysis). proposed_sampled is evaluated without memory: as a
-// stop's first tick.
-template <typename T>
-constexpr T compensate(const CompensatorParams<T>& p, const CompensatorInput<T>& in) noexcept {
-  Compensator<T> c;
-  c.configure(p, T{1});
+// Stateless dispatch in float for the memoryless kinds (tests, analysis), with the Kubo threshold in the input's
+// velocity unit. proposed_sampled is evaluated without memory: as a stop's first tick.
+template <typename N>
+constexpr typename N::Value compensate(const CompensatorParams<float>& p,
+                                       const CompensatorInput<typename N::Value>& in) noexcept {
+  Compensator<N> c;
+  c.configure(p, 1.0F, 1.0F);
   return c(in);
 }
 

@@ -60,7 +60,11 @@ class Fixed {
     return from_raw(saturate(round_shift(static_cast<std::int64_t>(a.raw_) * b.raw_, Frac)));
   }
   friend constexpr bool operator==(Fixed a, Fixed b) noexcept { return a.raw_ == b.raw_; }
-  friend constexpr auto operator<=>(Fixed a, Fixed b) noexcept { return a.raw_ <=> b.raw_; }
+  friend constexpr bool operator!=(Fixed a, Fixed b) noexcept { return a.raw_ != b.raw_; }
+  friend constexpr bool operator<(Fixed a, Fixed b) noexcept { return a.raw_ < b.raw_; }
+  friend constexpr bool operator<=(Fixed a, Fixed b) noexcept { return a.raw_ <= b.raw_; }
+  friend constexpr bool operator>(Fixed a, Fixed b) noexcept { return a.raw_ > b.raw_; }
+  friend constexpr bool operator>=(Fixed a, Fixed b) noexcept { return a.raw_ >= b.raw_; }
 
   // Shift right by s with round-to-nearest (+half, then an arithmetic shift: floor in C++20).
   static constexpr std::int64_t round_shift(std::int64_t x, int s) noexcept {
@@ -91,7 +95,20 @@ constexpr Torque mul(Gain gain, Torque x) noexcept {
   return Torque::from_raw(Torque::saturate(Torque::round_shift(p, Gain::kFracBits)));
 }
 
+// The PD law's kp*e - kd*v with a single saturation of the exact sum: both products are formed in 64 bits at the
+// output's scale (|kp*e| < 2^55, |kd*v| < 2^39) and subtracted there, so that two large terms of opposite sign
+// cannot each saturate and cancel into a wrong result.
+constexpr Torque mul_sub(Gain kp, std::int32_t counts, Gain kd, Torque x) noexcept {
+  const std::int64_t p =
+      Torque::round_shift(static_cast<std::int64_t>(kp.raw()) * counts, Gain::kFracBits - Torque::kFracBits);
+  const std::int64_t d = Torque::round_shift(static_cast<std::int64_t>(kd.raw()) * x.raw(), Gain::kFracBits);
+  return Torque::from_raw(Torque::saturate(p - d));
+}
+
 // The same operations in float, so that the laws are written once for both.
+constexpr float mul_sub(float kp, std::int32_t counts, float kd, float x) noexcept {
+  return kp * static_cast<float>(counts) - kd * x;
+}
 constexpr float mul(float gain, std::int32_t counts) noexcept { return gain * static_cast<float>(counts); }
 constexpr float mul(float gain, float x) noexcept { return gain * x; }
 

@@ -1,0 +1,279 @@
+// axis-stability: the firmware's stability certificate (firmware/stability/stability.hpp) for one parameter set,
+// and the Nyquist plot of Fig. 8 with the sampled loop beside it. See `axis-stability --help`, docs/stability.md.
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "firmware/axis/params.hpp"
+#include "firmware/stability/stability.hpp"
+
+#ifndef AXIS_SOURCE_DIR
+#define AXIS_SOURCE_DIR "."
+#endif
+
+namespace {
+
+namespace fs = firmware::stability;
+using firmware::axis::AxisParams;
+using firmware::axis::ParamError;
+
+void print_help() {
+  const AxisParams d;
+  std::printf(
+      "usage: axis-stability [OPTIONS]\n"
+      "\n"
+      "Prints the stability certificate that the firmware checks whenever gains or plant parameters are set\n"
+      "(firmware::axis::validate, docs/stability.md), for the paper's parameters unless changed by the options:\n"
+      "  continuous loop  Eq. (7): (J*Kp - B*Kd)/(Kt*Kd^2) <= 1, the circle criterion for the sector [1, inf);\n"
+      "                   the margin 1 + Re(1/G(jw)) of G(s) = Kt*(Kd*s + Kp)/(s*(J*s + B)) has its infimum\n"
+      "                   1 - Eq.(7) as w -> inf\n"
+      "  sampled loop     the plant under zero-order hold at the control rate, the velocity estimate, the PD and\n"
+      "                   the delay, with u_n = k*u: stable at k = 1?, the largest stable gain k_limit, and the\n"
+      "                   largest k2 for which the discrete circle criterion certifies the sector [1, k2]\n"
+      "The firmware refuses a parameter set when Eq. (7) fails, the sampled loop is unstable at k = 1, or k2 is\n"
+      "below the required minimum.\n"
+      "\n"
+      "options (--name VALUE or --name=VALUE):\n"
+      "  --Kp N/m               proportional gain [default %g]\n"
+      "  --Kd N*s/m             derivative gain [default %g]\n"
+      "  --J kg                 nominal mass (plant model) [default %g]\n"
+      "  --B kg/s               nominal viscous damping, >= 0 [default %g]\n"
+      "  --Kt N                 force per command unit [default %g]\n"
+      "  --control-rate Hz      the tick rate [default %g]\n"
+      "  --velocity-window N    ticks of the backward-difference velocity, 1..%d [default %d]\n"
+      "  --velocity-source S    encoder (backward difference) or drive (the drive's velocity at the tick, as\n"
+      "                         axis-sim's ideal sensor) [default encoder]\n"
+      "  --delay-ticks D        ticks between the tick's command and its effect: 0 in process, 1 over CAN in\n"
+      "                         cyclic synchronous mode, 0..%d [default %d]\n"
+      "  --min-k2 X             required certified sector [1, k2], >= 1 [default %g]\n"
+      "  --json                 one JSON object: the inputs, eq7, margin_inf, continuous_stable, sampled_stable,\n"
+      "                         k_limit, k_limit_hz, k2, k2_hz, min_k2, verdict, passes, message (+ check_us)\n"
+      "  --plot FILE.png        the Nyquist plots: G(jw) with the circle criterion's disk of [1, inf) (the paper's\n"
+      "                         Fig. 8), and the sampled loop L(e^jθ) with the disk of [1, k2]. Needs\n"
+      "                         /usr/bin/python3 with matplotlib (tools/plot/nyquist_plot.py)\n"
+      "  --csv FILE.csv         where --plot writes the curve points (columns kind,x,re,im; kind continuous: x = w\n"
+      "                         in rad/s, G(jw); sampled: x = f in Hz, L(e^jθ)) [default: FILE.csv beside the PNG]\n"
+      "  --time                 also measure the check's cost: microseconds per validate() on this host (best of 10\n"
+      "                         batches of 200 calls)\n"
+      "  --help                 this text\n"
+      "\n"
+      "exit status: 0 the certificate passes, 3 the parameter set fails it (report printed), 2 bad usage,\n"
+      "1 the plot could not be written.\n",
+      static_cast<double>(d.gains.kp), static_cast<double>(d.gains.kd), static_cast<double>(d.plant.J_kg),
+      static_cast<double>(d.plant.B_Nspm), static_cast<double>(d.plant.Kt), static_cast<double>(d.control_rate_hz),
+      firmware::control::VelocityEstimatorConfig::kMaxWindowTicks, d.velocity.window_ticks,
+      firmware::axis::StabilitySettings::kMaxDelayTicks, d.stability.delay_ticks,
+      static_cast<double>(d.stability.min_k2));
+}
+
+struct Options {
+  AxisParams p{};
+  bool json = false;
+  bool time = false;
+  std::string plot;
+  std::string csv;  // the curve points; default: next to the plot
+};
+
+bool to_double(const std::string& s, double& x) {
+  auto r = std::from_chars(s.data(), s.data() + s.size(), x);
+  return r.ec == std::errc{} && r.ptr == s.data() + s.size() && std::isfinite(x);
+}
+
+bool to_int(const std::string& s, int& x) {
+  auto r = std::from_chars(s.data(), s.data() + s.size(), x);
+  return r.ec == std::errc{} && r.ptr == s.data() + s.size();
+}
+
+// Empty on success, else the message.
+std::string parse(int argc, char** argv, Options& o) {
+  using Setter = std::function<bool(const std::string&)>;
+  auto real = [](float& field) -> Setter {
+    return [&field](const std::string& v) {
+      double x = 0.0;
+      if (!to_double(v, x)) return false;
+      field = static_cast<float>(x);
+      return true;
+    };
+  };
+  auto integer = [](int& field) -> Setter { return [&field](const std::string& v) { return to_int(v, field); }; };
+  auto text = [](std::string& field) -> Setter {
+    return [&field](const std::string& v) {
+      field = v;
+      return !v.empty();
+    };
+  };
+  auto& p = o.p;
+  const std::vector<std::pair<std::string, Setter>> setters = {
+      {"--Kp", real(p.gains.kp)},
+      {"--Kd", real(p.gains.kd)},
+      {"--J", real(p.plant.J_kg)},
+      {"--B", real(p.plant.B_Nspm)},
+      {"--Kt", real(p.plant.Kt)},
+      {"--control-rate", real(p.control_rate_hz)},
+      {"--min-k2", real(p.stability.min_k2)},
+      {"--velocity-window", integer(p.velocity.window_ticks)},
+      {"--delay-ticks", integer(p.stability.delay_ticks)},
+      {"--plot", text(o.plot)},
+      {"--csv", text(o.csv)},
+      {"--velocity-source", [&p](const std::string& v) {
+         p.velocity_source =
+             v == "drive" ? firmware::axis::VelocitySource::drive : firmware::axis::VelocitySource::encoder_difference;
+         return v == "encoder" || v == "drive";
+       }}};
+  for (int i = 1; i < argc; ++i) {
+    std::string name = argv[i], value;
+    if (name == "--json" || name == "--time") {
+      (name == "--json" ? o.json : o.time) = true;
+      continue;
+    }
+    const auto eq = name.find('=');
+    if (eq != std::string::npos) value = name.substr(eq + 1), name = name.substr(0, eq);
+    const auto it = std::find_if(setters.begin(), setters.end(), [&](const auto& s) { return s.first == name; });
+    if (it == setters.end()) return "unknown option '" + name + "' (see --help)";
+    if (eq == std::string::npos) {
+      if (i + 1 >= argc) return name + " needs a value";
+      value = argv[++i];
+    }
+    if (!it->second(value)) return "bad value for " + name + ": '" + value + "'";
+  }
+  AxisParams ranges = o.p;
+  ranges.stability.check = false;  // the range checks only: the certificate is what we report
+  if (const ParamError e = firmware::axis::validate(ranges); e != ParamError::ok) return firmware::axis::to_string(e);
+  return {};
+}
+
+std::string num(double x) {
+  if (!std::isfinite(x)) return "null";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
+
+const char* yes(bool b) { return b ? "true" : "false"; }
+
+// The best of 10 batches of 200 validate() calls: the cost without the noise of other processes.
+double check_cost_us(const AxisParams& p) {
+  double best = 1e300;
+  int sink = 0;
+  for (int batch = 0; batch < 10; ++batch) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < 200; ++i) sink += static_cast<int>(firmware::axis::validate(p));
+    const auto t1 = std::chrono::steady_clock::now();
+    best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count() / 200.0);
+  }
+  if (sink < 0) std::puts("");
+  return best;
+}
+
+void print_json(const fs::StabilityReport& r, const char* message, double cost_us) {
+  const fs::LoopModel& m = r.model;
+  std::printf(
+      "{\"Kp\": %s, \"Kd\": %s, \"J_kg\": %s, \"B_Nspm\": %s, \"Kt\": %s, \"control_rate_hz\": %s, "
+      "\"velocity_window\": %d, \"velocity_source\": \"%s\", \"delay_ticks\": %d, \"eq7\": %s, \"margin_inf\": %s, "
+      "\"continuous_stable\": %s, \"sampled_stable\": %s, \"k_limit\": %s, \"k_limit_hz\": %s, \"k2\": %s, "
+      "\"k2_hz\": %s, \"min_k2\": %s, \"verdict\": \"%s\", \"passes\": %s, \"message\": \"%s\"",
+      num(m.Kp).c_str(), num(m.Kd).c_str(), num(m.J_kg).c_str(), num(m.B_Nspm).c_str(), num(m.Kt).c_str(),
+      num(m.control_rate_hz).c_str(), m.velocity_window, m.measured_velocity ? "drive" : "encoder", m.delay_ticks,
+      num(r.eq7).c_str(), num(r.margin_inf).c_str(), yes(r.continuous_stable), yes(r.sampled_stable),
+      num(r.k_limit).c_str(), num(r.k_limit_hz).c_str(), num(r.k2).c_str(), num(r.k2_hz).c_str(), num(r.min_k2).c_str(),
+      r.verdict == ParamError::ok                 ? "ok"
+      : r.verdict == ParamError::eq7_violated     ? "eq7_violated"
+      : r.verdict == ParamError::sampled_unstable ? "sampled_unstable"
+                                                  : "sector_too_small",
+      yes(r.verdict == ParamError::ok), message);
+  if (cost_us > 0.0) std::printf(", \"check_us\": %s", num(cost_us).c_str());
+  std::printf("}\n");
+}
+
+// The curve points: G(jw) over w (log-spaced), and L(e^jθ) over θ in (0, pi] as f = θ/(2*pi*T).
+bool write_csv(const std::string& path, const fs::StabilityReport& r) {
+  std::ofstream f(path);
+  f << "kind,x,re,im\n";
+  char b[128];
+  for (int i = 0; i <= 1200; ++i) {
+    const double w = std::pow(10.0, -1.0 + 8.0 * i / 1200.0);
+    const auto g = fs::continuous_response(r.model, w);
+    std::snprintf(b, sizeof b, "continuous,%.9g,%.9g,%.9g\n", w, g.real(), g.imag());
+    f << b;
+  }
+  const fs::SampledLoop s = fs::discretise(r.model);
+  for (int i = 0; i <= 3000; ++i) {
+    const double t = i < 1000 ? 1e-5 * std::pow(1e4, i / 1000.0) : 0.1 + (std::numbers::pi - 0.1) * (i - 1000) / 2000.0;
+    const auto l = fs::loop_response(s, t);
+    std::snprintf(b, sizeof b, "sampled,%.9g,%.9g,%.9g\n", t / (2.0 * std::numbers::pi * s.T), l.real(),
+                  i == 3000 ? 0.0 : l.imag());
+    f << b;
+  }
+  return static_cast<bool>(f);
+}
+
+int plot(const std::string& png, std::string csv, const fs::StabilityReport& r) {
+  if (csv.empty()) {
+    csv = png;
+    if (csv.size() > 4 && csv.substr(csv.size() - 4) == ".png") csv.resize(csv.size() - 4);
+    csv += ".csv";
+  }
+  if (!write_csv(csv, r)) {
+    std::fprintf(stderr, "axis-stability: cannot write %s\n", csv.c_str());
+    return 1;
+  }
+  const char* env = std::getenv("AXIS_PLOT_SCRIPT");
+  const std::string script = env ? env : std::string(AXIS_SOURCE_DIR) + "/tools/plot/nyquist_plot.py";
+  // Debian's interpreter, where python3-matplotlib lives, even when another python3 comes first on PATH.
+  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const fs::LoopModel& m = r.model;
+  char title[200];
+  std::snprintf(title, sizeof title, "Kp = %g, Kd = %g, J = %g, B = %g, Kt = %g; %g Hz, %s, d = %d", m.Kp, m.Kd, m.J_kg,
+                m.B_Nspm, m.Kt, m.control_rate_hz,
+                m.measured_velocity ? "drive velocity" : ("N = " + std::to_string(m.velocity_window)).c_str(),
+                m.delay_ticks);
+  const std::string cmd = python + " '" + script + "' --csv '" + csv + "' --out '" + png + "' --eq7 " + num(r.eq7) +
+                          " --k2 " + num(r.k2) + " --k-limit " + num(r.k_limit) + " --min-k2 " + num(r.min_k2) +
+                          " --title '" + title + "'";
+  if (std::system(cmd.c_str()) != 0) {
+    std::fprintf(stderr, "axis-stability: plotting failed (is python3-matplotlib installed?): %s\n", cmd.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+      print_help();
+      return 0;
+    }
+  }
+  Options o;
+  if (const std::string err = parse(argc, argv, o); !err.empty()) {
+    std::fprintf(stderr, "axis-stability: %s\n", err.c_str());
+    return 2;
+  }
+  const fs::StabilityReport r = fs::analyse(o.p);
+  char text[1024];
+  fs::format(r, text, sizeof text);
+  const double cost = o.time ? check_cost_us(o.p) : 0.0;
+  if (o.json) {
+    print_json(r, r.verdict == ParamError::ok ? "" : firmware::axis::to_string(r.verdict), cost);
+  } else {
+    std::fputs(text, stdout);
+    if (o.time) std::printf("check cost: %.1f us per validate() (host, best of 10 batches of 200)\n", cost);
+  }
+  if (!o.plot.empty()) {
+    if (plot(o.plot, o.csv, r) != 0) return 1;
+    if (!o.json) std::printf("plot: %s\n", o.plot.c_str());
+  }
+  return r.verdict == ParamError::ok ? 0 : 3;
+}
