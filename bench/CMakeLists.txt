@@ -3,3 +3,11 @@ add_executable(tick-cost tick_cost.cpp)
 target_link_libraries(tick-cost PRIVATE axis_firmware)
 add_executable(sim-throughput sim_throughput.cpp)
 target_link_libraries(sim-throughput PRIVATE axis_sim_lib)
+
+# Google Benchmark (Debian's libbenchmark-dev) for wall-clock ns per tick; optional: the instruction counts above
+# do not need it.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(tick-bench tick_bench.cpp)
+  target_link_libraries(tick-bench PRIVATE axis_firmware benchmark::benchmark)
+endif()

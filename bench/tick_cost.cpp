@@ -43,13 +43,13 @@ double run(const firmware::axis::AxisParams& p, long n) {
   return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(n);
 }
 
-// PD plus compensator alone (control_law.hpp), kept out of line so that callgrind can count it by name.
+// PD plus compensator alone (control_law.hpp: from the error and the velocity estimate to u_c), kept out of line so
+// that callgrind can count it by name. The velocity arrives already in the law's number type, as from the estimator.
 template <typename N>
 [[gnu::noinline]] typename N::Value law_step(const firmware::axis::LawConfig<N>& c,
                                              firmware::control::Compensator<N>& comp, std::int32_t e,
-                                             std::int32_t delta) {
-  const int s = delta > 0 ? 1 : (delta < 0 ? -1 : 0);
-  return firmware::axis::control_law(c, comp, e, N::from_counts(delta), s).u_c;
+                                             typename N::Value v, int v_sign) {
+  return firmware::axis::control_law(c, comp, e, v, v_sign).u_c;
 }
 
 template <typename N>
@@ -58,6 +58,7 @@ double run_law(const firmware::axis::AxisParams& p, long n) {
   c.kp_per_count = N::gain(p.gains.kp * p.metres_per_count);
   c.kd_per_cpw = N::gain(p.gains.kd * p.metres_per_count * p.control_rate_hz);
   c.torque_limit = N::value(p.torque_limit);
+  c.neg_torque_limit = N::value(-p.torque_limit);
   firmware::control::Compensator<N> comp;
   comp.configure(p.compensator, p.control_rate_hz, 1.0F / (p.metres_per_count * p.control_rate_hz));
   float sum = 0.0F;
@@ -66,7 +67,8 @@ double run_law(const firmware::axis::AxisParams& p, long n) {
     const auto i = static_cast<std::size_t>(k & (kTrace - 1));
     const std::int32_t pos = drive.trace[i];
     const std::int32_t prev = drive.trace[(i + kTrace - 1) & (kTrace - 1)];
-    sum += N::to_float(law_step<N>(c, comp, 1000 - pos, pos - prev));
+    const std::int32_t d = pos - prev;
+    sum += N::to_float(law_step<N>(c, comp, 1000 - pos, N::from_counts(d), d > 0 ? 1 : (d < 0 ? -1 : 0)));
   }
   const auto t1 = std::chrono::steady_clock::now();
   drive.sink += sum;

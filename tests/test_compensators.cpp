@@ -81,7 +81,7 @@ TEST_CASE("conventional law, Eq. (1), with sgn(0) = 0", "[compensator][eq1]") {
 }
 
 TEST_CASE("Kubo's scheme: sign of v above the threshold, sign of u at or below it", "[compensator][kubo]") {
-  const KuboCompensator<float> k{14.0F, 12.0F, 1e-3F};
+  const KuboCompensator<float> k{14.0F, 12.0F, 1e-3F, -1e-3F};
   // Fast: the velocity decides, whatever u.
   CHECK(k(in(-1, +1, 2e-3F)) == 14.0F);
   CHECK(k(in(+1, -1, -2e-3F)) == -12.0F);

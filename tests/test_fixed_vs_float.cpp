@@ -21,6 +21,7 @@ axis::LawConfig<N> law(float kp_c, float kd_c, float limit) {
   c.kp_per_count = N::gain(kp_c);
   c.kd_per_cpw = N::gain(kd_c);
   c.torque_limit = N::value(limit);
+  c.neg_torque_limit = N::value(-limit);
   return c;
 }
 

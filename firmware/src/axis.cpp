@@ -66,7 +66,9 @@ ParamError BasicAxis<N>::configure(const AxisParams& p) noexcept {
   law_.kd_per_cpw = N::gain(p.gains.kd * p.metres_per_count * p.control_rate_hz / window);
   law_.target_band_counts = p.target_band_counts;
   law_.u_zero_band = N::value(p.u_zero_band);
+  law_.neg_u_zero_band = N::value(-p.u_zero_band);
   law_.torque_limit = N::value(p.torque_limit);
+  law_.neg_torque_limit = N::value(-p.torque_limit);
   cpw_to_mps_ = p.metres_per_count * p.control_rate_hz / window;
   compensator_.configure(p.compensator, p.control_rate_hz, 1.0F / cpw_to_mps_);
   estimator_.configure(p.velocity);

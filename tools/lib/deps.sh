@@ -20,7 +20,7 @@ ensure_packages() {
 # The packages every build needs.
 BUILD_PACKAGES=(g++ make cmake catch2 libeigen3-dev python3 python3-matplotlib)
 # What the whole test suite needs on top: the Cortex-M4F cross compiler, valgrind (callgrind benchmark), clang-format.
-TEST_PACKAGES=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev valgrind clang-format)
+TEST_PACKAGES=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev valgrind clang-format libbenchmark-dev)
 
 jobs() { nproc 2>/dev/null || echo 2; }
 

@@ -17,8 +17,10 @@ struct LawConfig {
   typename N::Gain kp_per_count{};  // Kp * metres_per_count
   typename N::Gain kd_per_cpw{};    // Kd * metres_per_count * control_rate / window_ticks
   typename N::Value u_zero_band{};
+  typename N::Value neg_u_zero_band{};  // -u_zero_band
   std::int32_t target_band_counts = 0;  // > 0: |e| <= band counts as u = 0 for the compensator
   typename N::Value torque_limit{};
+  typename N::Value neg_torque_limit{};  // -torque_limit
 };
 
 template <typename V>
@@ -39,12 +41,12 @@ constexpr LawOutput<typename N::Value> control_law(const LawConfig<N>& c, contro
   o.u = control::pd_output(c.kp_per_count, c.kd_per_cpw, error_counts, velocity_cpw);  // Eq. (11)
   const bool in_target_band =
       c.target_band_counts > 0 && error_counts <= c.target_band_counts && error_counts >= -c.target_band_counts;
-  o.u_sign = in_target_band ? 0 : control::sign_with_band(o.u, c.u_zero_band);
+  o.u_sign = in_target_band ? 0 : control::sign_with_band(o.u, c.u_zero_band, c.neg_u_zero_band);
   o.u_f = compensator(control::CompensatorInput<V>{o.u, o.u_sign, velocity_cpw, v_sign});
   const V raw = o.u + o.u_f;  // Eq. (3)
   o.u_c = raw;
   if (raw > c.torque_limit) o.u_c = c.torque_limit;
-  if (raw < -c.torque_limit) o.u_c = -c.torque_limit;
+  if (raw < c.neg_torque_limit) o.u_c = c.neg_torque_limit;
   o.saturated = !(o.u_c == raw);
   return o;
 }

@@ -48,9 +48,10 @@ template <typename T>
 struct KuboCompensator {
   T f_pos{};
   T f_neg{};
-  T threshold{};  // in the units of CompensatorInput::velocity
+  T threshold{};      // in the units of CompensatorInput::velocity
+  T neg_threshold{};  // -threshold, precomputed
   constexpr T operator()(const CompensatorInput<T>& in) const noexcept {
-    const bool fast = in.velocity > threshold || in.velocity < -threshold;
+    const bool fast = in.velocity > threshold || in.velocity < neg_threshold;
     const int s = fast ? in.v_sign : in.u_sign;
     if (s > 0) return f_pos;
     if (s < 0) return -f_neg;
@@ -193,8 +194,7 @@ class SampledProposedCompensator {
       if (pos && uf > cap) uf = cap;
       if (!pos && uf < -cap) uf = -cap;
     }
-    last_command_ = in.u + uf;
-    return uf;
+    return uf;  // last_command_ is only read on the first moving tick after a stop: no need to keep it here
   }
 
   ProposedCompensator<T> law_{};
@@ -220,7 +220,8 @@ class Compensator {
   constexpr void configure(const CompensatorParams<float>& p, float control_rate_hz, float mps_to_velocity) noexcept {
     kind_ = p.kind;
     conventional_ = {N::value(p.conventional_f_pos), N::value(p.conventional_f_neg)};
-    kubo_ = {conventional_.f_pos, conventional_.f_neg, N::value(p.kubo_threshold_mps * mps_to_velocity)};
+    kubo_ = {conventional_.f_pos, conventional_.f_neg, N::value(p.kubo_threshold_mps * mps_to_velocity),
+             N::value(-p.kubo_threshold_mps * mps_to_velocity)};
     proposed_ = {N::value(p.fo_pos), N::value(p.fo_neg), N::value(p.fu_pos), N::value(p.fu_neg)};
     sampled_ = SampledProposedCompensator<T>(
         proposed_,

@@ -55,7 +55,8 @@ class Fixed {
   friend constexpr Fixed operator-(Fixed a, Fixed b) noexcept {
     return from_raw(saturate(static_cast<std::int64_t>(a.raw_) - b.raw_));
   }
-  friend constexpr Fixed operator-(Fixed a) noexcept { return from_raw(saturate(-static_cast<std::int64_t>(a.raw_))); }
+  // Only -2^31 has no negation: it saturates to 2^31 - 1 (one compare, no 64-bit arithmetic).
+  friend constexpr Fixed operator-(Fixed a) noexcept { return from_raw(a.raw_ == kMinRaw ? kMaxRaw : -a.raw_); }
   friend constexpr Fixed operator*(Fixed a, Fixed b) noexcept {
     return from_raw(saturate(round_shift(static_cast<std::int64_t>(a.raw_) * b.raw_, Frac)));
   }

@@ -11,4 +11,12 @@ constexpr int sign_with_band(T x, T band) noexcept {
   return 0;
 }
 
+// The same with -band given (precomputed once: a saturating negation costs instructions in fixed point).
+template <typename T>
+constexpr int sign_with_band(T x, T band, T neg_band) noexcept {
+  if (x > band) return 1;
+  if (x < neg_band) return -1;
+  return 0;
+}
+
 }  // namespace firmware::control
