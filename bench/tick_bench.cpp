@@ -2,34 +2,14 @@
 // repeatable figure is the instruction count of tick-cost under callgrind, see tools/bench).
 #include <benchmark/benchmark.h>
 
-#include <array>
-#include <cstdint>
-
 #include "firmware/axis/axis.hpp"
+#include "replay_drive.hpp"
 
 namespace {
 
-constexpr int kTrace = 1024;
-
-// The same replayed step response as tick-cost: moving, then hopping around the target.
-struct ReplayDrive final : hal::Drive {
-  std::array<std::int32_t, kTrace> trace{};
-  unsigned i = 0;
-  float sink = 0.0F;
-  ReplayDrive() {
-    for (int k = 0; k < kTrace; ++k) trace[static_cast<std::size_t>(k)] = k < 200 ? k * 5 : 1000 + ((k / 7) % 3) - 1;
-  }
-  hal::Feedback read_feedback() noexcept override {
-    hal::Feedback fb;
-    fb.position_counts = trace[i++ & (kTrace - 1)];
-    return fb;
-  }
-  void command_torque(float c) noexcept override { sink += c; }
-};
-
 template <typename N>
 void BM_tick(benchmark::State& state) {
-  ReplayDrive drive;
+  bench::ReplayDrive drive;
   firmware::axis::BasicAxis<N> axis(drive);
   firmware::axis::AxisParams p;
   p.compensator.kind = static_cast<firmware::control::CompensatorKind>(state.range(0));

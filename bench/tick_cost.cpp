@@ -3,7 +3,6 @@
 // instructions per tick (tools/bench does): `valgrind --tool=callgrind --collect-atstart=no
 // --toggle-collect='firmware::axis::Axis::tick()' build/host/bin/tick-cost`.
 // Without valgrind it prints nanoseconds per tick (host wall clock, indicative only).
-#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -11,24 +10,13 @@
 
 #include "firmware/axis/axis.hpp"
 #include "firmware/axis/control_law.hpp"
+#include "replay_drive.hpp"
 
 namespace {
 
-constexpr int kTrace = 1024;
+constexpr int kTrace = bench::ReplayDrive::kTrace;
 
-struct ReplayDrive final : hal::Drive {
-  std::array<std::int32_t, kTrace> trace{};
-  unsigned i = 0;
-  float sink = 0.0F;
-  hal::Feedback read_feedback() noexcept override {
-    hal::Feedback fb;
-    fb.position_counts = trace[i++ & (kTrace - 1)];
-    return fb;
-  }
-  void command_torque(float c) noexcept override { sink += c; }
-};
-
-ReplayDrive drive;
+bench::ReplayDrive drive;
 
 // Instructions are counted inside firmware::axis::BasicAxis<N>::tick() (tools/bench).
 template <typename N>
@@ -96,11 +84,6 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[a], "--compensator") && a + 1 < argc) kind = argv[++a];
     if (!std::strcmp(argv[a], "--numeric") && a + 1 < argc) fixed = !std::strcmp(argv[++a], "fixed");
     if (!std::strcmp(argv[a], "--law-only")) law_only = true;
-  }
-  // A step towards 1000 counts that ends hopping around the target: moving, stuck, both signs of u and v.
-  for (int k = 0; k < kTrace; ++k) {
-    const int settle = k < 200 ? k * 5 : 1000 + ((k / 7) % 3) - 1;
-    drive.trace[static_cast<std::size_t>(k)] = settle;
   }
   firmware::axis::AxisParams p;
   using firmware::control::CompensatorKind;
