@@ -1,2 +1,3 @@
+add_subdirectory(common)
 add_subdirectory(axis_sim)
 add_subdirectory(axis_stability)

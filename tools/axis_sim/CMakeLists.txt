@@ -14,10 +14,8 @@ add_library(axis_sim_lib STATIC
   sweep_stats.cpp)
 target_include_directories(axis_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)
-target_link_libraries(axis_sim_lib PUBLIC axis_firmware axis_sim_hal Threads::Threads)
-# sweep.cpp locates tools/plot/sweep_plot.py.
-target_compile_definitions(axis_sim_lib PRIVATE AXIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(axis_sim_lib PUBLIC axis_firmware axis_sim_hal axis_tool_common Threads::Threads)
 
 add_executable(axis-sim main.cpp)
 target_link_libraries(axis-sim PRIVATE axis_sim_lib)
-target_compile_definitions(axis-sim PRIVATE AXIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+

@@ -9,13 +9,10 @@
 #include "identify.hpp"
 #include "options.hpp"
 #include "paper_cases.hpp"
+#include "python_script.hpp"
 #include "report.hpp"
 #include "scenario.hpp"
 #include "sweep.hpp"
-
-#ifndef AXIS_SOURCE_DIR
-#define AXIS_SOURCE_DIR "."
-#endif
 
 namespace {
 
@@ -58,22 +55,15 @@ void print_help() {
 
 int plot(const std::string& csv_dir, const std::string& plot_dir, const std::vector<CaseReport>& cases,
          const SimConfig& cfg) {
-  const char* env = std::getenv("AXIS_PLOT_SCRIPT");
-  const std::string script = env ? env : std::string(AXIS_SOURCE_DIR) + "/tools/plot/paper_figures.py";
-  // Debian's interpreter, where python3-matplotlib lives, even when another python3 comes first on PATH.
-  const char* py_env = std::getenv("AXIS_PYTHON");
-  const std::string python =
-      py_env ? py_env : (std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3");
-  std::string cmd = python + " '" + script + "' --csv-dir '" + csv_dir + "' --out-dir '" + plot_dir + "' --title '" +
-                    cfg.sensor + " sensor, " + std::to_string(static_cast<long>(cfg.control_rate_hz)) +
-                    " Hz' --count " + std::to_string(cfg.encoder_resolution_m) + " --step " +
-                    std::to_string(cfg.step_m);
-  for (const auto& c : cases) cmd += " '" + c.name + "'";
-  if (std::system(cmd.c_str()) != 0) {
-    std::fprintf(stderr, "axis-sim: plotting failed (is python3-matplotlib installed?): %s\n", cmd.c_str());
-    return 1;
-  }
-  return 0;
+  std::vector<std::string> args{
+      "--csv-dir", csv_dir,
+      "--out-dir", plot_dir,
+      "--title",   cfg.sensor + " sensor, " + std::to_string(static_cast<long>(cfg.control_rate_hz)) + " Hz",
+      "--count",   std::to_string(cfg.encoder_resolution_m),
+      "--step",    std::to_string(cfg.step_m)};
+  for (const auto& c : cases) args.push_back(c.name);
+  return tools_common::run_python_script(
+      "axis-sim", tools_common::script_path("AXIS_PLOT_SCRIPT", "tools/plot/paper_figures.py"), args);
 }
 
 int run(const Options& o, std::vector<std::pair<std::string, SimConfig>> cases, bool paper) {

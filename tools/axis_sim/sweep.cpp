@@ -1,7 +1,5 @@
 #include "sweep.hpp"
 
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,13 +14,12 @@
 #include <vector>
 
 #include "options.hpp"
+#include "python_script.hpp"
 #include "sweep_report.hpp"
 
 #ifndef AXIS_SOURCE_DIR
 #define AXIS_SOURCE_DIR "."
 #endif
-
-extern char** environ;
 
 namespace axis_sim {
 namespace {
@@ -203,43 +200,16 @@ std::string describe(const SweepCase& c) {
   return b;
 }
 
-int spawn_and_wait(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
-  int status = 0;
-  if (waitpid(pid, &status, 0) != pid) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 int plot(const std::string& csv, const std::string& png, const SweepResult& r) {
-  const char* script_env = std::getenv("AXIS_SWEEP_PLOT_SCRIPT");
-  const std::string script = script_env ? script_env : std::string(AXIS_SOURCE_DIR) + "/tools/plot/sweep_plot.py";
-  // Debian's interpreter, where python3-matplotlib lives, even when another python3 comes first on PATH.
-  const char* py_env = std::getenv("AXIS_PYTHON");
-  const std::string python =
-      py_env ? py_env : (std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3");
   char title[200];
   std::snprintf(title, sizeof title,
                 "axis-sim sweep: %zu steps, fs = %g N and fc = %g N +-%g %%, %zu Stribeck velocities, %g Hz",
                 r.grid.steps_m.size(), r.grid.fs_nominal_N, r.grid.fc_nominal_N, r.grid.friction_spread * 100.0,
                 r.grid.stribeck_mps.size(), r.base.control_rate_hz);
-  std::fflush(stdout);
-  const std::vector<std::string> args{python,         script,
-                                      "--csv",        csv,
-                                      "--out",        png,
-                                      "--title",      title,
-                                      "--fs-nominal", std::to_string(r.grid.fs_nominal_N),
-                                      "--fc-nominal", std::to_string(r.grid.fc_nominal_N)};
-  if (spawn_and_wait(args) != 0) {
-    std::fprintf(stderr,
-                 "axis-sim sweep: plotting failed (is python3-matplotlib installed?): %s %s --csv %s --out %s\n",
-                 python.c_str(), script.c_str(), csv.c_str(), png.c_str());
-    return 1;
-  }
-  return 0;
+  return tools_common::run_python_script(
+      "axis-sim sweep", tools_common::script_path("AXIS_SWEEP_PLOT_SCRIPT", "tools/plot/sweep_plot.py"),
+      {"--csv", csv, "--out", png, "--title", title, "--fs-nominal", std::to_string(r.grid.fs_nominal_N),
+       "--fc-nominal", std::to_string(r.grid.fc_nominal_N)});
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 
 #include "firmware/axis/params.hpp"
 #include "firmware/stability/stability.hpp"
+#include "python_script.hpp"
 
 #ifndef AXIS_SOURCE_DIR
 #define AXIS_SOURCE_DIR "."
@@ -227,24 +228,16 @@ int plot(const std::string& png, std::string csv, const fs::StabilityReport& r) 
     std::fprintf(stderr, "axis-stability: cannot write %s\n", csv.c_str());
     return 1;
   }
-  const char* env = std::getenv("AXIS_PLOT_SCRIPT");
-  const std::string script = env ? env : std::string(AXIS_SOURCE_DIR) + "/tools/plot/nyquist_plot.py";
-  // Debian's interpreter, where python3-matplotlib lives, even when another python3 comes first on PATH.
-  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   const fs::LoopModel& m = r.model;
   char title[200];
   std::snprintf(title, sizeof title, "Kp = %g, Kd = %g, J = %g, B = %g, Kt = %g; %g Hz, %s, d = %d", m.Kp, m.Kd, m.J_kg,
                 m.B_Nspm, m.Kt, m.control_rate_hz,
                 m.measured_velocity ? "drive velocity" : ("N = " + std::to_string(m.velocity_window)).c_str(),
                 m.delay_ticks);
-  const std::string cmd = python + " '" + script + "' --csv '" + csv + "' --out '" + png + "' --eq7 " + num(r.eq7) +
-                          " --k2 " + num(r.k2) + " --k-limit " + num(r.k_limit) + " --min-k2 " + num(r.min_k2) +
-                          " --title '" + title + "'";
-  if (std::system(cmd.c_str()) != 0) {
-    std::fprintf(stderr, "axis-stability: plotting failed (is python3-matplotlib installed?): %s\n", cmd.c_str());
-    return 1;
-  }
-  return 0;
+  return tools_common::run_python_script("axis-stability",
+                                         tools_common::script_path("AXIS_PLOT_SCRIPT", "tools/plot/nyquist_plot.py"),
+                                         {"--csv", csv, "--out", png, "--eq7", num(r.eq7), "--k2", num(r.k2),
+                                          "--k-limit", num(r.k_limit), "--min-k2", num(r.min_k2), "--title", title});
 }
 
 }  // namespace

@@ -1,0 +1,20 @@
+// Runs one of the project's Python scripts (the plots in tools/plot/) from a command-line tool, without a shell.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace tools_common {
+
+// $AXIS_PYTHON, else Debian's /usr/bin/python3 (where python3-matplotlib lives, even when another python3 comes
+// first on PATH), else python3 from PATH.
+std::string python_interpreter();
+
+// The script: $<env_override> if that variable is set, else <source dir>/<relative_path>.
+std::string script_path(const char* env_override, const std::string& relative_path);
+
+// Runs the interpreter on the script with the arguments and waits. Returns 0 on success; otherwise prints
+// "<tool>: plotting failed ..." with the command line to stderr and returns 1.
+int run_python_script(const char* tool, const std::string& script, const std::vector<std::string>& args);
+
+}  // namespace tools_common
