@@ -9,6 +9,7 @@
 #include <string>
 
 #include "options.hpp"
+#include "python_script.hpp"
 #include "scenario.hpp"
 #include "sim_hal/sim_drive.hpp"
 #include "sweep_grid.hpp"
@@ -408,11 +409,9 @@ int benchmark(const Options& o, const IdentificationConfig& id, bool steps) {
 }  // namespace
 
 int identify_main(int argc, char** argv) {
-  for (int i = 2; i < argc; ++i) {
-    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-      print_help();
-      return 0;
-    }
+  if (tools_common::wants_help(argc, argv, 2)) {
+    print_help();
+    return 0;
   }
   IdentifyOptions io;
   std::vector<char*> rest{argv[0], argv[1]};

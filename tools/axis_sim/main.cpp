@@ -118,11 +118,9 @@ int main(int argc, char** argv) {
   // These parse their own options (and their own --help).
   if (cmd == "sweep") return axis_sim::sweep_main(argc, argv);
   if (cmd == "identify") return axis_sim::identify_main(argc, argv);
-  for (int i = 2; i < argc; ++i) {
-    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-      print_help();
-      return 0;
-    }
+  if (tools_common::wants_help(argc, argv, 2)) {
+    print_help();
+    return 0;
   }
   if (cmd != "run" && cmd != "paper") {
     std::fprintf(stderr, "axis-sim: unknown command '%s' (see axis-sim --help)\n", cmd.c_str());

@@ -31,18 +31,6 @@ bool parse_double(const std::string& s, double& out) {
   return r.ec == std::errc{} && r.ptr == e && std::isfinite(out);
 }
 
-// A numeric parameter bound to one or more fields (a symmetric name like "fs" sets both directions).
-Param num(const char* name, const char* unit, const char* help, std::vector<double SimConfig::*> fields) {
-  return {name, unit, help,
-          [fields](SimConfig& c, const std::string& v) -> std::string {
-            double x = 0;
-            if (!parse_double(v, x)) return "not a finite number: '" + v + "'";
-            for (auto f : fields) c.*f = x;
-            return {};
-          },
-          [fields](const SimConfig& c) { return fmt(c.*fields.front()); }};
-}
-
 template <typename Get>
 Param numref(const char* name, const char* unit, const char* help, Get field) {
   return {name, unit, help,
@@ -53,6 +41,15 @@ Param numref(const char* name, const char* unit, const char* help, Get field) {
             return {};
           },
           [field](const SimConfig& c) { return fmt(*field(const_cast<SimConfig&>(c)).front()); }};
+}
+
+// A numeric parameter bound to one or more top-level fields (a symmetric name like "f-hat" sets both directions).
+Param num(const char* name, const char* unit, const char* help, std::vector<double SimConfig::*> fields) {
+  return numref(name, unit, help, [fields](SimConfig& c) {
+    std::vector<double*> out;
+    for (auto f : fields) out.push_back(&(c.*f));
+    return out;
+  });
 }
 
 Param integer(const char* name, const char* unit, const char* help, int SimConfig::*field) {

@@ -215,11 +215,9 @@ int plot(const std::string& csv, const std::string& png, const SweepResult& r) {
 }  // namespace
 
 int sweep_main(int argc, char** argv) {
-  for (int i = 2; i < argc; ++i) {
-    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-      print_help();
-      return 0;
-    }
+  if (tools_common::wants_help(argc, argv, 2)) {
+    print_help();
+    return 0;
   }
   SweepOptions so;
   if (auto err = parse(argc, argv, so); !err.empty()) {

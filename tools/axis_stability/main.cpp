@@ -243,11 +243,9 @@ int plot(const std::string& png, std::string csv, const fs::StabilityReport& r) 
 }  // namespace
 
 int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-      print_help();
-      return 0;
-    }
+  if (tools_common::wants_help(argc, argv, 1)) {
+    print_help();
+    return 0;
   }
   Options o;
   if (const std::string err = parse(argc, argv, o); !err.empty()) {

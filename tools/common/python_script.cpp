@@ -44,4 +44,12 @@ int run_python_script(const char* tool, const std::string& script, const std::ve
   return 1;
 }
 
+bool wants_help(int argc, char** argv, int first) {
+  for (int i = first; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") return true;
+  }
+  return false;
+}
+
 }  // namespace tools_common

@@ -1,4 +1,5 @@
-// Runs one of the project's Python scripts (the plots in tools/plot/) from a command-line tool, without a shell.
+// Small pieces the command-line tools share: the --help scan, and running one of the project's Python scripts (the
+// plots in tools/plot/) without a shell.
 #pragma once
 
 #include <string>
@@ -16,5 +17,8 @@ std::string script_path(const char* env_override, const std::string& relative_pa
 // Runs the interpreter on the script with the arguments and waits. Returns 0 on success; otherwise prints
 // "<tool>: plotting failed ..." with the command line to stderr and returns 1.
 int run_python_script(const char* tool, const std::string& script, const std::vector<std::string>& args);
+
+// True when any of argv[first..argc) is --help or -h: every tool answers it before parsing anything else.
+bool wants_help(int argc, char** argv, int first);
 
 }  // namespace tools_common
