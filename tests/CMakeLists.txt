@@ -1,6 +1,9 @@
-# One Catch2 binary; every TEST_CASE becomes a ctest test. Tests needing vcan0 will carry the label "vcan".
+# One Catch2 binary; every TEST_CASE becomes a ctest test. Tests that need vcan0 live in tests/vcan/ and carry the
+# ctest label "vcan" (tools/test runs them on the host's vcan0, or inside tools/vcan-vm when the kernel has no CAN).
 file(GLOB AXIS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(axis_tests main.cpp ${AXIS_TEST_SOURCES})
 target_link_libraries(axis_tests PRIVATE axis_firmware axis_sim_hal axis_sim_lib Catch2::Catch2)
 include(Catch)
 catch_discover_tests(axis_tests)
+
+add_subdirectory(vcan)

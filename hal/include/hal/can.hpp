@@ -1,0 +1,93 @@
+// A CAN bus as the firmware sees it: non-blocking send and receive of classic CAN 2.0 frames (with room for CAN FD),
+// receive filters, and the controller's bus state. Backends: hal::socketcan::SocketCanBus (Linux raw sockets),
+// sim_hal::LoopbackBus (in process, for tests), later the MCU's bxCAN. Every call is bounded and never blocks: the
+// firmware polls the bus between ticks or in bounded steps, never inside the control law.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+namespace hal {
+
+struct CanFrame {
+  static constexpr std::size_t kMaxClassicData = 8;
+  static constexpr std::size_t kMaxFdData = 64;
+  static constexpr std::uint32_t kStandardIdMask = 0x7FFU;
+  static constexpr std::uint32_t kExtendedIdMask = 0x1FFFFFFFU;
+  // flags
+  static constexpr std::uint8_t kExtended = 1U << 0;  // 29-bit identifier
+  static constexpr std::uint8_t kRemote = 1U << 1;    // remote transmission request (no data)
+  static constexpr std::uint8_t kFd = 1U << 2;        // CAN FD frame (len up to 64)
+
+  std::uint32_t id = 0;   // 11-bit unless kExtended
+  std::uint8_t len = 0;   // data length in bytes: 0..8 classic, up to 64 with kFd
+  std::uint8_t flags = 0;
+  // Receive time from the backend (SocketCAN: the kernel's timestamp, CLOCK_REALTIME), in ns; 0 when unknown.
+  std::uint64_t timestamp_ns = 0;
+  std::array<std::uint8_t, kMaxFdData> data{};
+};
+
+// The controller's error state (ISO 11898-1 fault confinement), as reported by the backend's error frames.
+enum class BusState : std::uint8_t {
+  error_active = 0,   // normal
+  error_warning = 1,  // an error counter reached 96 (still error active on the wire)
+  error_passive = 2,  // an error counter reached 128: may only send passive error flags
+  bus_off = 3,        // transmit error counter above 255: the controller takes no part in the bus until restarted
+};
+
+enum class CanStatus : std::uint8_t {
+  ok = 0,
+  would_block = 1,   // receive: nothing pending; send: the transmit queue is full (frame not sent)
+  bus_off = 2,       // send refused: the controller is bus-off
+  invalid_frame = 3,  // send refused: id or length out of range for the frame's flags
+  io_error = 4,       // the backend failed (see its own error text); the frame was not sent / nothing received
+};
+
+// An acceptance filter: a frame is accepted when (frame.id & mask) == (id & mask) and its kExtended flag matches
+// `extended`. No filters means accept everything.
+struct CanFilter {
+  std::uint32_t id = 0;
+  std::uint32_t mask = 0;
+  bool extended = false;
+};
+
+struct CanCounters {
+  std::uint32_t rx_frames = 0;
+  std::uint32_t tx_frames = 0;
+  std::uint32_t rx_dropped = 0;   // frames lost because a receive queue was full (where the backend can tell)
+  std::uint32_t tx_would_block = 0;
+  std::uint32_t error_frames = 0;  // error frames seen (SocketCAN CAN_ERR_FLAG)
+};
+
+class CanBus {
+ public:
+  CanBus() = default;
+  CanBus(const CanBus&) = delete;
+  CanBus& operator=(const CanBus&) = delete;
+
+  // Queues one frame for transmission; never waits.
+  virtual CanStatus send(const CanFrame& frame) noexcept = 0;
+  // Takes one received data frame if one is pending (would_block otherwise); never waits. Error frames are consumed
+  // by the backend and turned into bus_state(), not returned here.
+  virtual CanStatus receive(CanFrame& frame) noexcept = 0;
+  // Replaces the acceptance filters (at most kMaxFilters; more is refused with invalid_frame and changes nothing).
+  static constexpr std::size_t kMaxFilters = 16;
+  virtual CanStatus set_filters(const CanFilter* filters, std::size_t count) noexcept = 0;
+  [[nodiscard]] virtual BusState bus_state() const noexcept = 0;
+  [[nodiscard]] virtual CanCounters counters() const noexcept = 0;
+
+ protected:
+  ~CanBus() = default;
+};
+
+const char* to_string(BusState s) noexcept;
+const char* to_string(CanStatus s) noexcept;
+
+// True when the frame's id and length are valid for its flags (11/29-bit id; 0..8 bytes classic, FD lengths
+// 0..8, 12, 16, 20, 24, 32, 48, 64; no data with kRemote).
+bool is_valid(const CanFrame& frame) noexcept;
+// Filter match as documented on CanFilter (no filters: true).
+bool accepts(const CanFilter* filters, std::size_t count, const CanFrame& frame) noexcept;
+
+}  // namespace hal
