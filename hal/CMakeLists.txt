@@ -1,2 +1,6 @@
-add_library(axis_hal INTERFACE)
-target_include_directories(axis_hal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# The hardware-abstraction interfaces and their portable helpers (no OS, heap, exceptions or RTTI; also built for
+# arm-none-eabi). Backends live elsewhere: sim_hal/, hal/socketcan/ (Linux only).
+add_library(axis_hal STATIC
+  src/can.cpp)
+target_include_directories(axis_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(axis_hal PRIVATE -fno-exceptions -fno-rtti -Wdouble-promotion)

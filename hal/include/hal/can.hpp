@@ -20,8 +20,8 @@ struct CanFrame {
   static constexpr std::uint8_t kRemote = 1U << 1;    // remote transmission request (no data)
   static constexpr std::uint8_t kFd = 1U << 2;        // CAN FD frame (len up to 64)
 
-  std::uint32_t id = 0;   // 11-bit unless kExtended
-  std::uint8_t len = 0;   // data length in bytes: 0..8 classic, up to 64 with kFd
+  std::uint32_t id = 0;  // 11-bit unless kExtended
+  std::uint8_t len = 0;  // data length in bytes: 0..8 classic, up to 64 with kFd
   std::uint8_t flags = 0;
   // Receive time from the backend (SocketCAN: the kernel's timestamp, CLOCK_REALTIME), in ns; 0 when unknown.
   std::uint64_t timestamp_ns = 0;
@@ -38,14 +38,15 @@ enum class BusState : std::uint8_t {
 
 enum class CanStatus : std::uint8_t {
   ok = 0,
-  would_block = 1,   // receive: nothing pending; send: the transmit queue is full (frame not sent)
-  bus_off = 2,       // send refused: the controller is bus-off
+  would_block = 1,    // receive: nothing pending; send: the transmit queue is full (frame not sent)
+  bus_off = 2,        // send refused: the controller is bus-off
   invalid_frame = 3,  // send refused: id or length out of range for the frame's flags
   io_error = 4,       // the backend failed (see its own error text); the frame was not sent / nothing received
 };
 
 // An acceptance filter: a frame is accepted when (frame.id & mask) == (id & mask) and its kExtended flag matches
-// `extended`. No filters means accept everything.
+// `extended`; data and remote frames alike. With several filters a frame is accepted when any one accepts it. No
+// filters means accept everything.
 struct CanFilter {
   std::uint32_t id = 0;
   std::uint32_t mask = 0;
@@ -55,9 +56,12 @@ struct CanFilter {
 struct CanCounters {
   std::uint32_t rx_frames = 0;
   std::uint32_t tx_frames = 0;
-  std::uint32_t rx_dropped = 0;   // frames lost because a receive queue was full (where the backend can tell)
+  std::uint32_t rx_dropped = 0;  // frames lost because a receive queue was full (where the backend can tell)
   std::uint32_t tx_would_block = 0;
   std::uint32_t error_frames = 0;  // error frames seen (SocketCAN CAN_ERR_FLAG)
+  // The controller's last reported error counters (SocketCAN: CAN_ERR_CNT error frames); 0 until one is reported.
+  std::uint8_t tx_error_count = 0;
+  std::uint8_t rx_error_count = 0;
 };
 
 class CanBus {
@@ -85,7 +89,8 @@ const char* to_string(BusState s) noexcept;
 const char* to_string(CanStatus s) noexcept;
 
 // True when the frame's id and length are valid for its flags (11/29-bit id; 0..8 bytes classic, FD lengths
-// 0..8, 12, 16, 20, 24, 32, 48, 64; no data with kRemote).
+// 0..8, 12, 16, 20, 24, 32, 48, 64). A kRemote frame carries no data: its len (0..8) is the requested length, as on
+// the wire (cansend's "123#R8"); kRemote with kFd is invalid (CAN FD has no remote frames).
 bool is_valid(const CanFrame& frame) noexcept;
 // Filter match as documented on CanFilter (no filters: true).
 bool accepts(const CanFilter* filters, std::size_t count, const CanFrame& frame) noexcept;
