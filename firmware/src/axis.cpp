@@ -21,6 +21,7 @@ const char* to_string(Fault f) noexcept {
     case Fault::none: return "none";
     case Fault::feedback_invalid: return "feedback_invalid";
     case Fault::non_finite_output: return "non_finite_output";
+    case Fault::host_timeout: return "host_timeout";
   }
   return "unknown";
 }
@@ -126,6 +127,12 @@ void BasicAxis<N>::clear_fault() noexcept {
   fault_ = Fault::none;
   state_ = AxisState::disabled;
   estimator_.reset();
+}
+
+template <typename N>
+void BasicAxis<N>::raise_fault(Fault f) noexcept {
+  stop_identification(IdentAbort::commanded);
+  enter_fault(f);
 }
 
 template <typename N>

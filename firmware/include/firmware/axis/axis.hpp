@@ -22,6 +22,7 @@ enum class Fault : std::uint8_t {
   none = 0,
   feedback_invalid = 1,   // the drive reported no valid sample
   non_finite_output = 2,  // the law produced NaN/inf (cannot happen with validated parameters; checked anyway)
+  host_timeout = 3,       // raised by the node: the host heartbeat stopped and the timeout action is "fault"
 };
 
 const char* to_string(AxisState s) noexcept;
@@ -54,6 +55,8 @@ class BasicAxis {
   void disable() noexcept;
   // Fault -> disabled.
   void clear_fault() noexcept;
+  // A fault found outside the axis (the node's setpoint timeout): commands 0 at once, latched like any fault.
+  void raise_fault(Fault f) noexcept;
 
   // The position setpoint, rounded to the nearest count (the encoder cannot resolve finer). A target given after
   // enable() replaces the hold of the current position.
