@@ -1,0 +1,16 @@
+# axisctl: the host client of the setpoint protocol. The pure parts (command line, units, XY plan, formatting) are a
+# library of their own so that tests/test_axisctl_*.cpp can use them without a bus.
+add_library(axis_ctl_lib STATIC cli.cpp format.cpp values.cpp xy.cpp)
+target_include_directories(axis_ctl_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(axis_ctl_lib PUBLIC axis_firmware)
+
+add_executable(axisctl main.cpp client.cpp commands.cpp)
+target_link_libraries(axisctl PRIVATE axis_ctl_lib axis_socketcan)
+
+# tests/ is added after tools/: link its test binary to the library once the top directory is done.
+function(axis_ctl_link_tests)
+  if(TARGET axis_tests)
+    target_link_libraries(axis_tests PRIVATE axis_ctl_lib)
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL axis_ctl_link_tests)

@@ -1,0 +1,121 @@
+#include "format.hpp"
+
+#include <cstdio>
+
+#include "firmware/axis/axis.hpp"
+#include "firmware/axis/params.hpp"
+#include "values.hpp"
+
+namespace axisctl {
+namespace {
+
+namespace protocol = firmware::protocol;
+
+struct FlagName {
+  std::uint8_t bit;
+  const char* name;
+};
+constexpr FlagName kFlags[] = {
+    {protocol::kFlagProfileActive, "profile_active"}, {protocol::kFlagAtTarget, "at_target"},
+    {protocol::kFlagHostTimeout, "host_timeout"},     {protocol::kFlagBusWarning, "bus_warning"},
+    {protocol::kFlagNodeConflict, "node_conflict"},   {protocol::kFlagErrorsSuppressed, "errors_suppressed"},
+};
+
+std::string num(double v) { return json_number(v); }
+
+}  // namespace
+
+const char* state_name(std::uint8_t state) {
+  return firmware::axis::to_string(static_cast<firmware::axis::AxisState>(state));
+}
+const char* fault_name(std::uint8_t fault) {
+  return firmware::axis::to_string(static_cast<firmware::axis::Fault>(fault));
+}
+
+std::string flag_names(std::uint8_t flags) {
+  std::string out;
+  for (const auto& f : kFlags) {
+    if ((flags & f.bit) == 0) continue;
+    if (!out.empty()) out += ",";
+    out += f.name;
+  }
+  const auto unknown = static_cast<std::uint8_t>(flags & 0xC0U);
+  if (unknown != 0) {
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "0x%02x", unknown);
+    if (!out.empty()) out += ",";
+    out += buf;
+  }
+  return out.empty() ? "none" : out;
+}
+
+std::string status_text(const StatusPair& p, double metres_per_count) {
+  const auto& s = p.status;
+  const auto& m = p.motion;
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "node        %u\n"
+                "state       %s\n"
+                "fault       %s\n"
+                "flags       %s (0x%02x)\n"
+                "last_error  %s\n"
+                "position    %ld counts = %.9g m\n"
+                "velocity    %.4f m/s\n"
+                "u           %.2f N\n"
+                "u_c         %.2f N\n"
+                "tick        %u\n",
+                p.node, state_name(s.state), fault_name(s.fault), flag_names(s.flags).c_str(), s.flags,
+                protocol::to_string(s.last_error), static_cast<long>(s.position_counts),
+                counts_to_metres(s.position_counts, metres_per_count), static_cast<double>(m.velocity_mps),
+                static_cast<double>(m.u), static_cast<double>(m.u_c), m.tick);
+  return buf;
+}
+
+std::string status_json(const StatusPair& p, double metres_per_count) {
+  const auto& s = p.status;
+  const auto& m = p.motion;
+  std::string flags = "[";
+  for (const auto& f : kFlags) {
+    if ((s.flags & f.bit) == 0) continue;
+    if (flags.size() > 1) flags += ",";
+    flags += json_string(f.name);
+  }
+  flags += "]";
+  return "{\"node\":" + std::to_string(p.node) + ",\"state\":" + json_string(state_name(s.state)) +
+         ",\"fault\":" + json_string(fault_name(s.fault)) + ",\"flags\":" + std::to_string(s.flags) +
+         ",\"flag_names\":" + flags + ",\"last_error\":" + json_string(protocol::to_string(s.last_error)) +
+         ",\"position_counts\":" + std::to_string(s.position_counts) +
+         ",\"position_m\":" + num(counts_to_metres(s.position_counts, metres_per_count)) +
+         ",\"velocity_mps\":" + num(static_cast<double>(m.velocity_mps)) + ",\"u_N\":" + num(static_cast<double>(m.u)) +
+         ",\"u_c_N\":" + num(static_cast<double>(m.u_c)) + ",\"tick\":" + std::to_string(m.tick) + "}";
+}
+
+std::string csv_header() {
+  return "host_time_s,node,tick,state,fault,flags,last_error,position_counts,position_m,velocity_mps,u_N,u_c_N";
+}
+
+std::string csv_row(const StatusPair& p, double metres_per_count, double host_time_s) {
+  const auto& s = p.status;
+  const auto& m = p.motion;
+  char buf[320];
+  std::snprintf(buf, sizeof buf, "%.6f,%u,%u,%s,%s,%u,%s,%ld,%.9g,%.4f,%.2f,%.2f", host_time_s, p.node, m.tick,
+                state_name(s.state), fault_name(s.fault), s.flags, protocol::to_string(s.last_error),
+                static_cast<long>(s.position_counts), counts_to_metres(s.position_counts, metres_per_count),
+                static_cast<double>(m.velocity_mps), static_cast<double>(m.u), static_cast<double>(m.u_c));
+  return buf;
+}
+
+std::string error_text(const protocol::Reply& r) {
+  std::string text = protocol::to_string(r.error);
+  if (r.error == protocol::ErrorCode::rejected) {
+    text += std::string(": ") + firmware::axis::to_string(static_cast<firmware::axis::ParamError>(r.error_detail));
+  }
+  if (const auto* info = protocol::find_param(r.error_param);
+      info != nullptr && (r.error_command == static_cast<std::uint8_t>(protocol::Command::set_param) ||
+                          r.error_command == static_cast<std::uint8_t>(protocol::Command::get_param))) {
+    text += std::string(" (parameter ") + info->name + ")";
+  }
+  return text;
+}
+
+}  // namespace axisctl

@@ -1,0 +1,130 @@
+#include "values.hpp"
+
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "cli.hpp"
+
+namespace axisctl {
+namespace {
+
+using firmware::protocol::ParamId;
+using firmware::protocol::ParamInfo;
+using firmware::protocol::ParamType;
+using firmware::protocol::ParamValue;
+
+// The names as axisctl accepts them, indexed by the enumerator's value.
+constexpr const char* kCompensatorNames[] = {"none", "conventional", "kubo", "proposed", "proposed-sampled"};
+constexpr const char* kTimeoutActionNames[] = {"hold", "disable", "fault"};
+
+template <std::size_t N>
+int index_of(const char* const (&names)[N], const std::string& text) {
+  for (std::size_t i = 0; i < N; ++i) {
+    if (text == names[i]) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::string fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+}  // namespace
+
+std::int32_t metres_to_counts(double position_m, double metres_per_count) {
+  if (!(metres_per_count > 0.0) || !std::isfinite(metres_per_count)) {
+    throw UsageError("the node reports metres_per_count = " + fmt("%g", metres_per_count) + ", cannot convert metres");
+  }
+  const double counts = std::nearbyint(position_m / metres_per_count);
+  if (!(counts >= std::numeric_limits<std::int32_t>::min() && counts <= std::numeric_limits<std::int32_t>::max())) {
+    throw UsageError(fmt("%g m", position_m) + " is outside the 32-bit count range");
+  }
+  return static_cast<std::int32_t>(counts);
+}
+
+double counts_to_metres(std::int64_t position_counts, double metres_per_count) {
+  return static_cast<double>(position_counts) * metres_per_count;
+}
+
+void check_move_limit(double value, double unit, const std::string& what) {
+  if (!(value > 0.0)) throw UsageError(what + " must be positive");
+  if (value < 0.5 * unit) throw UsageError(what + " is below the MOVE frame's resolution of " + fmt("%g", unit));
+  if (value > 65535.0 * unit)
+    throw UsageError(what + " is above the MOVE frame's maximum of " + fmt("%g", 65535.0 * unit));
+}
+
+ParamRef parse_param_ref(const std::string& text) {
+  ParamRef ref;
+  if (const ParamInfo* info = firmware::protocol::find_param(text.c_str()); info != nullptr) {
+    ref.info = info;
+    ref.raw_id = static_cast<std::uint8_t>(info->id);
+    return ref;
+  }
+  if (text.empty() || !(text[0] >= '0' && text[0] <= '9')) {
+    throw UsageError("unknown parameter '" + text + "' (axisctl params lists them)");
+  }
+  const long long id = parse_integer(text, "parameter id");
+  if (id < 0 || id > 255) throw UsageError("a parameter id is in 0..255");
+  ref.raw_id = static_cast<std::uint8_t>(id);
+  ref.info = firmware::protocol::find_param(ref.raw_id);
+  return ref;
+}
+
+ParamValue parse_param_value(const ParamInfo& info, const std::string& text) {
+  const std::string what = std::string("value of ") + info.name;
+  if (info.type == ParamType::f32) {
+    const double v = parse_number(text, what);
+    if (std::fabs(v) > static_cast<double>(std::numeric_limits<float>::max())) {
+      throw UsageError(what + " does not fit a float");
+    }
+    return ParamValue::of_float(static_cast<float>(v));
+  }
+  int named = -1;
+  if (info.id == ParamId::compensator) named = index_of(kCompensatorNames, text);
+  if (info.id == ParamId::timeout_action) named = index_of(kTimeoutActionNames, text);
+  if (named >= 0) return ParamValue::of_int(named);
+  const long long v = parse_integer(text, what);
+  if (v < std::numeric_limits<std::int32_t>::min() || v > std::numeric_limits<std::int32_t>::max()) {
+    throw UsageError(what + " does not fit an int32");
+  }
+  return ParamValue::of_int(static_cast<std::int32_t>(v));
+}
+
+std::string param_value_name(const ParamInfo& info, ParamValue v) {
+  const std::int32_t i = v.as_int();
+  if (info.id == ParamId::compensator && i >= 0 && i < 5) return kCompensatorNames[i];
+  if (info.id == ParamId::timeout_action && i >= 0 && i < 3) return kTimeoutActionNames[i];
+  return "";
+}
+
+std::string format_param_value(const ParamInfo& info, ParamValue v) {
+  if (info.type == ParamType::f32) return fmt("%.9g", static_cast<double>(v.as_float()));
+  std::string s = std::to_string(v.as_int());
+  if (const std::string name = param_value_name(info, v); !name.empty()) s += " (" + name + ")";
+  return s;
+}
+
+std::string json_number(double v) { return std::isfinite(v) ? fmt("%.9g", v) : std::string("null"); }
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+}  // namespace axisctl
