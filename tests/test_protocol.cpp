@@ -1,0 +1,153 @@
+// The setpoint protocol's pure encode/decode: round trips, and every malformed frame refused with its code.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "firmware/protocol/protocol.hpp"
+
+using namespace firmware::protocol;
+
+namespace {
+
+hal::CanFrame raw(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
+  hal::CanFrame f;
+  f.id = id;
+  f.len = static_cast<std::uint8_t>(bytes.size());
+  std::size_t i = 0;
+  for (auto b : bytes) f.data[i++] = b;
+  return f;
+}
+
+}  // namespace
+
+TEST_CASE("protocol: identifiers are node << 5 | command", "[protocol]") {
+  CHECK(can_id(1, Command::move) == 0x24);
+  CHECK(can_id(2, Command::status) == 0x50);
+  CHECK(can_id(63, Command::ack) == 0x7F5);
+  CHECK(encode_sync(1).id == 0x001);
+  CHECK(encode_sync(1).len == 0);
+  CHECK(encode_sync(500).len == 2);
+}
+
+TEST_CASE("protocol: requests round-trip through decode", "[protocol]") {
+  const Request m = decode(encode_move(3, -123456, 0.05F, 1.5F), 3);
+  REQUIRE(m.kind == Request::Kind::command);
+  CHECK(m.command == Command::move);
+  CHECK(m.target_counts == -123456);
+  CHECK(m.max_velocity_mps == Approx(0.05F));
+  CHECK(m.max_acceleration_mps2 == Approx(1.5F));
+  const Request m4 = decode(encode_move(3, 42), 3);
+  CHECK(m4.kind == Request::Kind::command);
+  CHECK(m4.max_velocity_mps == 0.0F);
+
+  const Request s = decode(encode_set_param(3, ParamId::kp, ParamValue::of_float(1234.5F)), 3);
+  REQUIRE(s.kind == Request::Kind::command);
+  CHECK(s.param == ParamId::kp);
+  CHECK(s.value.as_float() == 1234.5F);
+  const Request g = decode(encode_get_param(3, ParamId::status_rate_hz), 3);
+  CHECK(g.kind == Request::Kind::command);
+  CHECK(g.param == ParamId::status_rate_hz);
+  CHECK(decode(encode_simple(3, Command::enable), 3).command == Command::enable);
+  const Request sync = decode(encode_sync(777), 3);
+  CHECK(sync.kind == Request::Kind::sync);
+  CHECK(sync.sync_ticks == 777);
+}
+
+TEST_CASE("protocol: frames for other nodes, extended ids and malformed SYNCs are ignored", "[protocol]") {
+  CHECK(decode(encode_simple(4, Command::enable), 3).kind == Request::Kind::ignore);
+  hal::CanFrame ext = encode_simple(3, Command::enable);
+  ext.flags = hal::CanFrame::kExtended;
+  CHECK(decode(ext, 3).kind == Request::Kind::ignore);
+  CHECK(decode(raw(0x001, {0, 0}), 3).kind == Request::Kind::ignore);     // SYNC of 0 ticks
+  CHECK(decode(raw(0x001, {1, 2, 3}), 3).kind == Request::Kind::ignore);  // SYNC of DLC 3
+  CHECK(decode(raw(0x005, {}), 3).kind == Request::Kind::ignore);         // node 0, not SYNC
+  CHECK(decode(encode_status(3, {}), 3).kind == Request::Kind::conflict);
+}
+
+TEST_CASE("protocol: malformed frames name their error", "[protocol]") {
+  auto err = [](const hal::CanFrame& f) {
+    const Request r = decode(f, 1);
+    return r.kind == Request::Kind::invalid ? r.error : ErrorCode::none;
+  };
+  CHECK(err(raw(can_id(1, Command::enable), {0})) == ErrorCode::wrong_length);
+  CHECK(err(raw(can_id(1, Command::move), {1, 2, 3})) == ErrorCode::wrong_length);
+  CHECK(err(raw(can_id(1, Command::move), {1, 2, 3, 4, 5})) == ErrorCode::wrong_length);
+  CHECK(err(raw(can_id(1, Command::get_param), {})) == ErrorCode::wrong_length);
+  CHECK(err(raw(can_id(1, 0x00), {})) == ErrorCode::unknown_command);
+  CHECK(err(raw(can_id(1, 0x0C), {})) == ErrorCode::unknown_command);
+  CHECK(err(raw(can_id(1, 0x1F), {})) == ErrorCode::unknown_command);
+  CHECK(err(raw(can_id(1, Command::get_param), {200})) == ErrorCode::unknown_parameter);
+  CHECK(err(encode_set_param(1, ParamId::protocol_version, ParamValue::of_int(2))) == ErrorCode::read_only);
+  CHECK(err(encode_set_param(1, ParamId::metres_per_count, ParamValue::of_float(1e-6F))) == ErrorCode::read_only);
+  CHECK(err(encode_set_param(1, ParamId::kp, ParamValue::of_float(std::numeric_limits<float>::quiet_NaN()))) ==
+        ErrorCode::not_finite);
+  CHECK(err(encode_set_param(1, ParamId::kd, ParamValue::of_float(INFINITY))) == ErrorCode::not_finite);
+  CHECK(err(encode_set_param(1, ParamId::kp, ParamValue::of_float(-1.0F))) == ErrorCode::out_of_range);
+  CHECK(err(encode_set_param(1, ParamId::compensator, ParamValue::of_int(5))) == ErrorCode::out_of_range);
+  CHECK(err(encode_set_param(1, ParamId::status_rate_hz, ParamValue::of_int(-1))) == ErrorCode::out_of_range);
+  hal::CanFrame reserved = encode_set_param(1, ParamId::kp, ParamValue::of_float(1.0F));
+  reserved.data[2] = 1;
+  CHECK(err(reserved) == ErrorCode::out_of_range);
+  hal::CanFrame rtr = encode_simple(1, Command::enable);
+  rtr.flags = hal::CanFrame::kRemote;
+  CHECK(err(rtr) == ErrorCode::remote_frame);
+}
+
+TEST_CASE("protocol: replies round-trip, telemetry saturates", "[protocol]") {
+  const Reply s = decode_reply(encode_status(7, {1, 0, kFlagAtTarget, ErrorCode::not_enabled, -987654}));
+  REQUIRE(s.kind == Reply::Kind::status);
+  CHECK(s.node == 7);
+  CHECK(s.status.state == 1);
+  CHECK(s.status.flags == kFlagAtTarget);
+  CHECK(s.status.last_error == ErrorCode::not_enabled);
+  CHECK(s.status.position_counts == -987654);
+
+  const Reply m = decode_reply(encode_motion(7, {0.0123F, -45.67F, 99.99F, 65535}));
+  REQUIRE(m.kind == Reply::Kind::motion);
+  CHECK(m.motion.velocity_mps == Approx(0.0123F).margin(1e-4));
+  CHECK(m.motion.u == Approx(-45.67F).margin(0.01));
+  CHECK(m.motion.u_c == Approx(99.99F).margin(0.01));
+  CHECK(m.motion.tick == 65535);
+  const Reply big = decode_reply(encode_motion(7, {100.0F, -1e9F, std::numeric_limits<float>::quiet_NaN(), 0}));
+  CHECK(big.motion.velocity_mps == Approx(3.2767F));
+  CHECK(big.motion.u == Approx(-327.68F));
+  CHECK(big.motion.u_c == Approx(-327.68F));  // NaN reads as the lowest value, never as a plausible one
+
+  const Reply e = decode_reply(encode_error(7, ErrorCode::rejected, 0x05, 0, 16));
+  REQUIRE(e.kind == Reply::Kind::error);
+  CHECK(e.error == ErrorCode::rejected);
+  CHECK(e.error_command == 0x05);
+  CHECK(e.error_detail == 16);
+  const Reply p = decode_reply(encode_param_value(7, ParamId::torque_limit_N, ParamValue::of_float(50.0F)));
+  CHECK(p.kind == Reply::Kind::param_value);
+  CHECK(p.param == ParamId::torque_limit_N);
+  CHECK(p.value.as_float() == 50.0F);
+  CHECK(decode_reply(encode_ack(7, 0x04)).ack_command == 0x04);
+  CHECK(decode_reply(encode_heartbeat(7, 2, 9)).heartbeat_counter == 9);
+  CHECK(decode_reply(encode_move(7, 1)).kind == Reply::Kind::none);
+}
+
+TEST_CASE("protocol: the parameter table is consistent", "[protocol]") {
+  std::size_t n = 0;
+  const ParamInfo* t = param_table(n);
+  REQUIRE(n >= 17);
+  NodeConfig c;
+  for (std::size_t i = 0; i < n; ++i) {
+    INFO(t[i].name);
+    CHECK(find_param(static_cast<std::uint8_t>(t[i].id)) == &t[i]);
+    CHECK(find_param(t[i].name) == &t[i]);
+    if (i > 0) CHECK(static_cast<int>(t[i].id) > static_cast<int>(t[i - 1].id));
+    // The defaults lie inside the accepted ranges, and set() then get() returns the value.
+    const ParamValue v = get(c, t[i].id);
+    CHECK(check_value(t[i], v) == ValueCheck::ok);
+    NodeConfig copy = c;
+    CHECK(set(copy, t[i].id, v) == !t[i].read_only);
+    CHECK(get(copy, t[i].id).bits == v.bits);
+  }
+  CHECK(find_param("no_such_param") == nullptr);
+  CHECK(node_settings_valid(c.node));
+  c.node.soft_limit_min_counts = 10;
+  c.node.soft_limit_max_counts = 9;
+  CHECK_FALSE(node_settings_valid(c.node));
+}

@@ -1,0 +1,126 @@
+// The MOVE profile: lands exactly on the target, respects the velocity and acceleration limits, replans mid-move.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdint>
+
+#include "firmware/control/trajectory.hpp"
+
+using firmware::control::TrapezoidalProfile;
+
+namespace {
+
+struct Run {
+  int ticks = 0;
+  double max_v_cpt = 0.0;
+  double max_a_cpt2 = 0.0;
+  std::int32_t final_counts = 0;
+  bool monotonic = true;
+};
+
+Run run(TrapezoidalProfile& p, int max_ticks = 100000) {
+  Run r;
+  std::int32_t prev = p.setpoint_counts();
+  double prev_v = 0.0;
+  const std::int32_t target = p.target_counts();
+  const int dir = target > prev ? 1 : -1;
+  while (p.active() && r.ticks < max_ticks) {
+    const std::int32_t s = p.step();
+    const double v = static_cast<double>(s) - static_cast<double>(prev);
+    if (v * dir < 0) r.monotonic = false;
+    r.max_v_cpt = std::max(r.max_v_cpt, std::fabs(v));
+    r.max_a_cpt2 = std::max(r.max_a_cpt2, std::fabs(v - prev_v));  // the landing tick included
+    prev_v = v;
+    prev = s;
+    r.ticks++;
+  }
+  r.final_counts = prev;
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("profile: no limits is a step", "[trajectory]") {
+  TrapezoidalProfile p;
+  p.configure(1e-6F, 1000.0F);
+  p.reset(0);
+  p.move_to(1000, 0.0F, 0.0F);
+  CHECK(p.step() == 1000);
+  CHECK_FALSE(p.active());
+}
+
+TEST_CASE("profile: trapezoid lands on the target within its limits", "[trajectory]") {
+  TrapezoidalProfile p;
+  p.configure(1e-6F, 1000.0F);  // 0.1 m/s = 100 counts/tick, 2 m/s^2 = 2 counts/tick^2
+  for (std::int32_t target : {1, 7, 999, 10000, 123457, -50000, -3}) {
+    p.reset(0);
+    p.move_to(target, 0.1F, 2.0F);
+    const Run r = run(p);
+    INFO("target " << target);
+    CHECK(r.final_counts == target);
+    CHECK(r.monotonic);
+    CHECK(r.max_v_cpt <= 100.0 + 1.0);  // rounding of the offset to counts: +-1 count per tick
+    CHECK(r.max_a_cpt2 <= 2.0 + 2.0);
+  }
+  // The time of a long move is the trapezoid's: d/v + v/a = 100000/100 + 100/2 = 1050 ticks (+ a few).
+  p.reset(0);
+  p.move_to(100000, 0.1F, 2.0F);
+  const Run r = run(p);
+  CHECK(r.ticks >= 1050);
+  CHECK(r.ticks <= 1053);
+}
+
+TEST_CASE("profile: replanning mid-move reverses at the acceleration limit", "[trajectory]") {
+  TrapezoidalProfile p;
+  p.configure(1e-6F, 1000.0F);
+  p.reset(0);
+  p.move_to(100000, 0.1F, 2.0F);
+  for (int i = 0; i < 200; ++i) p.step();  // cruising at 100 counts/tick
+  const std::int32_t here = p.setpoint_counts();
+  p.move_to(0, 0.1F, 2.0F);
+  std::int32_t prev = here;
+  double prev_v = p.velocity_counts_per_tick();
+  std::int32_t furthest = here;
+  while (p.active()) {
+    const std::int32_t s = p.step();
+    const double v = s - prev;
+    if (p.active()) CHECK(std::fabs(v - prev_v) <= 4.0);
+    furthest = std::max(furthest, s);
+    prev_v = v;
+    prev = s;
+  }
+  CHECK(prev == 0);
+  // Braking from 100 counts/tick at 2 counts/tick^2 takes 100^2/(2*2) = 2500 counts beyond the turn point.
+  CHECK(furthest - here == Approx(2500).margin(110));
+}
+
+TEST_CASE("profile: stop brakes and holds", "[trajectory]") {
+  TrapezoidalProfile p;
+  p.configure(1e-6F, 1000.0F);
+  p.reset(500);
+  p.move_to(500 + 100000, 0.1F, 2.0F);
+  for (int i = 0; i < 200; ++i) p.step();
+  const std::int32_t here = p.setpoint_counts();
+  p.stop();
+  const Run r = run(p);
+  CHECK(r.final_counts - here == Approx(2500).margin(110));
+  CHECK(r.monotonic);
+  // Unlimited acceleration: stops where it is.
+  p.move_to(0, 0.1F, 0.0F);
+  p.step();
+  const std::int32_t at = p.setpoint_counts();
+  p.stop();
+  CHECK_FALSE(p.active());
+  CHECK(p.setpoint_counts() == at);
+}
+
+TEST_CASE("profile: extreme targets do not wrap", "[trajectory]") {
+  TrapezoidalProfile p;
+  p.configure(1e-6F, 1000.0F);
+  p.reset(2147483000);
+  p.move_to(2147483647, 0.0F, 0.0F);
+  CHECK(p.step() == 2147483647);
+  p.reset(-2147483647 - 1);
+  p.move_to(-2147483000, 1.0F, 0.0F);
+  const Run r = run(p);
+  CHECK(r.final_counts == -2147483000);
+}
