@@ -25,6 +25,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Catch2 2 REQUIRED)
 
 add_subdirectory(sim_hal)
+add_subdirectory(hal/socketcan)
 add_subdirectory(tools)
 add_subdirectory(bench)
 
