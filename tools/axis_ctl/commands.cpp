@@ -221,10 +221,11 @@ void print_param(const Invocation& inv, const protocol::ParamInfo& info, protoco
   if (inv.global.json) {
     std::printf("%s\n", param_json(info, v).c_str());
   } else {
-    std::printf("%s = %s%s%s\n", info.name, format_param_value(info, v).c_str(), info.unit[0] != '\0' ? " " : "",
-                info.type == protocol::ParamType::i32 && param_value_name(info, v).empty() ? info.unit
-                : info.type == protocol::ParamType::f32                                    ? info.unit
-                                                                                           : "");
+    // An enumerated value carries its name instead of a unit ("compensator = 4 (proposed-sampled)").
+    const bool named = !param_value_name(info, v).empty();
+    const bool unit = info.unit[0] != '\0' && !named;
+    std::printf("%s = %s%s%s\n", info.name, format_param_value(info, v).c_str(), unit ? " " : "",
+                unit ? info.unit : "");
   }
 }
 
