@@ -1,0 +1,232 @@
+// The CAN axis node over the in-process loopback bus: every command answered as docs/protocol.md says, malformed
+// and random frames refused without a change, soft limits, the setpoint timeout, the reply budget.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "firmware/node/axis_node.hpp"
+#include "sim_config.hpp"
+#include "sim_hal/loopback_can.hpp"
+#include "sim_hal/plant.hpp"
+#include "sim_hal/sim_drive.hpp"
+
+using namespace firmware;
+using protocol::Command;
+using protocol::ErrorCode;
+using protocol::ParamId;
+using protocol::ParamValue;
+using protocol::Reply;
+
+namespace {
+
+struct Rig {
+  static constexpr std::uint8_t kNode = 5;
+  sim_hal::LoopbackBus bus{2, 4096};
+  hal::CanBus& host = bus.port(1);
+  axis_sim::SimConfig sc = [] {
+    axis_sim::SimConfig c;
+    c.compensator = "proposed-sampled";
+    return c;
+  }();
+  sim_hal::Plant plant{sc.plant};
+  sim_hal::SimDrive drive{plant, {sc.encoder_resolution_m, sc.torque_limit, false}};
+  axis::Axis ax{drive};
+  node::AxisNode node{ax, bus.port(0), kNode};
+
+  Rig() {
+    protocol::NodeConfig c;
+    c.axis = axis_sim::to_axis_params(sc);
+    REQUIRE(node.configure(c) == ErrorCode::none);
+  }
+  void send(const hal::CanFrame& f) { REQUIRE(host.send(f) == hal::CanStatus::ok); }
+  void ticks(int n) {
+    for (int i = 0; i < n; ++i) {
+      node.poll(64);
+      node.tick();
+      drive.advance(1e-3);
+    }
+  }
+  // Replies to the host, in order, other than the periodic ones.
+  std::vector<Reply> replies(bool include_periodic = false) {
+    std::vector<Reply> out;
+    hal::CanFrame f;
+    while (host.receive(f) == hal::CanStatus::ok) {
+      const Reply r = protocol::decode_reply(f);
+      const bool periodic =
+          r.kind == Reply::Kind::status || r.kind == Reply::Kind::motion || r.kind == Reply::Kind::heartbeat;
+      if (include_periodic || !periodic) out.push_back(r);
+    }
+    return out;
+  }
+  // Sends a request, lets the node handle it, and returns the one reply it must produce.
+  Reply request(const hal::CanFrame& f) {
+    replies(true);
+    send(f);
+    node.poll(64);
+    auto r = replies();
+    REQUIRE(r.size() == 1);
+    return r[0];
+  }
+};
+
+}  // namespace
+
+TEST_CASE("node: enable, move along the profile, at target", "[node]") {
+  Rig rig;
+  Reply r = rig.request(protocol::encode_move(Rig::kNode, 1000));
+  CHECK(r.kind == Reply::Kind::error);
+  CHECK(r.error == ErrorCode::not_enabled);
+  r = rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
+  REQUIRE(r.kind == Reply::Kind::ack);
+  CHECK(r.ack_command == static_cast<std::uint8_t>(Command::enable));
+  r = rig.request(protocol::encode_move(Rig::kNode, 5000, 0.05F, 1.0F));
+  REQUIRE(r.kind == Reply::Kind::ack);
+  rig.ticks(1);
+  CHECK(rig.node.take_move_applied().valid);
+  CHECK(rig.node.status().flags & protocol::kFlagProfileActive);
+  rig.ticks(1000);  // 5 mm at 50 mm/s: 100 ms + 50 ms of ramps, then settling
+  const auto s = rig.node.status();
+  CHECK(s.state == static_cast<std::uint8_t>(axis::AxisState::enabled));
+  CHECK_FALSE(s.flags & protocol::kFlagProfileActive);
+  CHECK(std::abs(s.position_counts - 5000) <= 5);
+}
+
+TEST_CASE("node: status frames at the configured rate, heartbeat every 100 ticks", "[node]") {
+  Rig rig;
+  rig.replies(true);
+  rig.ticks(200);
+  int status = 0, motion = 0, heartbeat = 0;
+  for (const Reply& r : rig.replies(true)) {
+    status += r.kind == Reply::Kind::status;
+    motion += r.kind == Reply::Kind::motion;
+    heartbeat += r.kind == Reply::Kind::heartbeat;
+  }
+  CHECK(status == 20);  // 100 Hz by default
+  CHECK(motion == 20);
+  CHECK(heartbeat == 2);
+  CHECK(rig.request(protocol::encode_set_param(Rig::kNode, ParamId::status_rate_hz, ParamValue::of_int(0))).kind ==
+        Reply::Kind::param_value);
+  rig.ticks(100);
+  for (const Reply& r : rig.replies(true)) CHECK(r.kind != Reply::Kind::status);
+}
+
+TEST_CASE("node: soft limits refuse a target and keep the old one", "[node]") {
+  Rig rig;
+  rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
+  REQUIRE(rig.request(protocol::encode_set_param(Rig::kNode, ParamId::soft_limit_max_counts, ParamValue::of_int(2000)))
+              .kind == Reply::Kind::param_value);
+  rig.request(protocol::encode_move(Rig::kNode, 1500));
+  const Reply r = rig.request(protocol::encode_move(Rig::kNode, 2001));
+  CHECK(r.error == ErrorCode::outside_soft_limits);
+  CHECK(rig.node.profile().target_counts() == 1500);
+  // A lower limit above the upper one is refused as a whole.
+  const Reply bad =
+      rig.request(protocol::encode_set_param(Rig::kNode, ParamId::soft_limit_min_counts, ParamValue::of_int(3000)));
+  CHECK(bad.error == ErrorCode::out_of_range);
+  CHECK(rig.node.config().node.soft_limit_min_counts == -1'000'000);
+}
+
+TEST_CASE("node: parameters refused by the stability certificate change nothing", "[node]") {
+  Rig rig;
+  const float kp = rig.node.config().axis.gains.kp;
+  const Reply r = rig.request(protocol::encode_set_param(Rig::kNode, ParamId::kp, ParamValue::of_float(1e8F)));
+  REQUIRE(r.kind == Reply::Kind::error);
+  CHECK(r.error == ErrorCode::rejected);
+  CHECK(r.error_param == static_cast<std::uint8_t>(ParamId::kp));
+  CHECK(r.error_detail != 0);
+  CHECK(rig.node.config().axis.gains.kp == kp);
+  CHECK(rig.ax.params().gains.kp == kp);
+  const Reply g = rig.request(protocol::encode_get_param(Rig::kNode, ParamId::kp));
+  CHECK(g.value.as_float() == kp);
+  const Reply ok = rig.request(protocol::encode_set_param(Rig::kNode, ParamId::fo_pos, ParamValue::of_float(18.0F)));
+  CHECK(ok.kind == Reply::Kind::param_value);
+  CHECK(rig.ax.params().compensator.fo_pos == 18.0F);
+}
+
+TEST_CASE("node: the setpoint timeout holds, disables or faults", "[node]") {
+  for (int action = 0; action <= 2; ++action) {
+    Rig rig;
+    INFO("action " << action);
+    rig.request(protocol::encode_set_param(Rig::kNode, ParamId::timeout_action, ParamValue::of_int(action)));
+    rig.request(protocol::encode_set_param(Rig::kNode, ParamId::setpoint_timeout_ms, ParamValue::of_int(100)));
+    rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
+    rig.send(protocol::encode_simple(Rig::kNode, Command::host_heartbeat));  // arms the timeout
+    rig.send(protocol::encode_move(Rig::kNode, 100000, 0.1F, 2.0F));
+    rig.ticks(99);
+    CHECK(rig.node.counters().timeouts == 0);
+    CHECK(rig.node.profile().active());
+    rig.ticks(2);
+    CHECK(rig.node.counters().timeouts == 1);
+    CHECK(rig.node.status().flags & protocol::kFlagHostTimeout);
+    if (action == 0) {
+      CHECK(rig.ax.state() == axis::AxisState::enabled);
+      rig.ticks(500);
+      CHECK_FALSE(rig.node.profile().active());
+      // Stopped at 2 m/s^2 from at most 0.1 m/s: well short of the target.
+      CHECK(rig.node.profile().target_counts() < 20000);
+    } else if (action == 1) {
+      CHECK(rig.ax.state() == axis::AxisState::disabled);
+    } else {
+      CHECK(rig.ax.state() == axis::AxisState::fault);
+      CHECK(rig.ax.fault() == axis::Fault::host_timeout);
+    }
+    // A heartbeat clears the flag.
+    rig.send(protocol::encode_simple(Rig::kNode, Command::host_heartbeat));
+    rig.ticks(1);
+    CHECK_FALSE(rig.node.status().flags & protocol::kFlagHostTimeout);
+  }
+}
+
+TEST_CASE("node: without a first heartbeat the timeout is not armed", "[node]") {
+  Rig rig;
+  rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
+  rig.ticks(3000);
+  CHECK(rig.node.counters().timeouts == 0);
+  CHECK(rig.ax.state() == axis::AxisState::enabled);
+}
+
+TEST_CASE("node: a burst of bad frames gets at most the reply budget per tick", "[node]") {
+  Rig rig;
+  rig.replies(true);
+  for (int i = 0; i < 10; ++i) rig.send(protocol::encode_get_param(Rig::kNode, static_cast<ParamId>(200)));
+  rig.node.poll(64);
+  const auto r = rig.replies();
+  CHECK(r.size() == node::AxisNode::kErrorRepliesPerTick);
+  CHECK(rig.node.counters().errors_suppressed == 10 - node::AxisNode::kErrorRepliesPerTick);
+  CHECK(rig.node.status().flags & protocol::kFlagErrorsSuppressed);
+  CHECK(rig.node.status().last_error == ErrorCode::unknown_parameter);
+}
+
+TEST_CASE("node: random frames never crash it, never exceed the torque limit, never change it silently", "[node]") {
+  Rig rig;
+  rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
+  rig.request(protocol::encode_move(Rig::kNode, 2000));
+  rig.ticks(500);
+  const auto before = rig.node.config();
+  std::mt19937 rng(12345);
+  int commands_answered = 0;
+  for (int i = 0; i < 20000; ++i) {
+    hal::CanFrame f;
+    // Frames addressed to this node with a random command field and random bytes; no valid set_param value gets
+    // through unchanged often, and every one that does is a documented change, so check the reply instead.
+    f.id = protocol::can_id(Rig::kNode, static_cast<std::uint8_t>(rng() % 32));
+    f.len = static_cast<std::uint8_t>(rng() % 9);
+    for (auto& b : f.data) b = static_cast<std::uint8_t>(rng());
+    const auto cmd = static_cast<Command>(f.id & 0x1F);
+    if (cmd == Command::set_param || cmd == Command::disable || cmd == Command::move || cmd == Command::clear_fault ||
+        cmd == Command::enable) {
+      continue;  // valid ones would be real commands; tested above
+    }
+    rig.send(f);
+    rig.ticks(1);
+    REQUIRE(std::fabs(rig.ax.telemetry().law.u_c) <= rig.node.config().axis.torque_limit);
+    for (const Reply& r : rig.replies()) commands_answered += r.kind == Reply::Kind::error;
+  }
+  CHECK(commands_answered > 1000);
+  CHECK(rig.ax.state() == axis::AxisState::enabled);
+  CHECK(std::abs(rig.ax.telemetry().position_counts - 2000) <= 5);
+  CHECK(std::memcmp(&before.node, &rig.node.config().node, sizeof before.node) == 0);
+  CHECK(rig.node.config().axis.gains.kp == before.axis.gains.kp);
+}

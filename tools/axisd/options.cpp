@@ -1,0 +1,139 @@
+#include "options.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string_view>
+
+namespace axisd {
+namespace {
+
+bool to_double(const char* s, double& out) {
+  char* end = nullptr;
+  out = std::strtod(s, &end);
+  return end != s && *end == '\0';
+}
+bool to_int(const char* s, int& out) {
+  char* end = nullptr;
+  const long v = std::strtol(s, &end, 10);
+  if (end == s || *end != '\0' || v < -1000000000L || v > 1000000000L) return false;
+  out = static_cast<int>(v);
+  return true;
+}
+
+}  // namespace
+
+void print_help() {
+  const Options d;
+  std::printf(
+      "usage: axisd [OPTIONS]\n"
+      "\n"
+      "The axis firmware's Linux build: one axis (the firmware's tick, the CAN setpoint protocol of\n"
+      "docs/protocol.md) at 1 kHz against the simulated plant (the paper's, with stick-slip friction) in process,\n"
+      "taking setpoints from a CAN interface. Stop it with SIGINT or SIGTERM (exit status 0).\n"
+      "\n"
+      "options:\n"
+      "  --iface IFACE          CAN interface [default %s]\n"
+      "  --node N               node id, 1..63 [default %d]\n"
+      "  --lockstep             deterministic lock-step: time advances only by broadcast SYNC frames (id 0x001,\n"
+      "                         DLC 0: one tick, DLC 2: uint16 ticks); after each SYNC's ticks the node sends one\n"
+      "                         STATUS and MOTION pair. Default: real time, an absolute clock_nanosleep loop\n"
+      "  --duration S           real time: stop after S seconds (0: run until signalled) [default 0]\n"
+      "  --poll-budget N        frames handled at most per tick; the rest wait in the socket queue, so a flood\n"
+      "                         cannot stretch a tick [default %d]\n"
+      "  --compensator K        none | conventional | kubo | proposed | proposed-sampled [default %s]\n"
+      "  --initial-position M   the plant's position at start, m [default 0]\n"
+      "  --status-rate HZ       STATUS/MOTION rate at start (parameter status_rate_hz) [default %d]\n"
+      "  --setpoint-timeout MS  parameter setpoint_timeout_ms at start (0: off) [default %d]\n"
+      "  --no-rt                do not try SCHED_FIFO and mlockall (real-time mode tries both and warns when\n"
+      "                         not permitted)\n"
+      "  --stats-json FILE      at exit, write statistics: ticks, late ticks, lateness, frames, drops, and the\n"
+      "                         setpoint-to-first-tick latency of every MOVE (median, p99, max; us and ticks)\n"
+      "  --quiet                no start-up line on stderr\n"
+      "  -h, --help             this text\n"
+      "\n"
+      "exit status: 0 stopped by a signal or --duration; 1 usage error; 4 CAN interface error\n",
+      d.iface.c_str(), d.node, d.poll_budget, d.compensator.c_str(), d.status_rate_hz, d.setpoint_timeout_ms);
+}
+
+bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
+  help = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    auto value = [&](const char*& v) {
+      if (i + 1 >= argc) {
+        error = std::string(a) + " needs a value";
+        return false;
+      }
+      v = argv[++i];
+      return true;
+    };
+    const char* v = nullptr;
+    if (a == "-h" || a == "--help") {
+      help = true;
+      return true;
+    } else if (a == "--lockstep") {
+      o.lockstep = true;
+    } else if (a == "--no-rt") {
+      o.realtime_priority = false;
+    } else if (a == "--quiet") {
+      o.quiet = true;
+    } else if (a == "--iface") {
+      if (!value(v)) return false;
+      o.iface = v;
+    } else if (a == "--node") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.node) || o.node < 1 || o.node > 63) {
+        error = "--node must be an integer in 1..63";
+        return false;
+      }
+    } else if (a == "--duration") {
+      if (!value(v)) return false;
+      if (!to_double(v, o.duration_s) || !(o.duration_s >= 0.0)) {
+        error = "--duration must be a number of seconds >= 0";
+        return false;
+      }
+    } else if (a == "--poll-budget") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.poll_budget) || o.poll_budget < 1 || o.poll_budget > 100000) {
+        error = "--poll-budget must be an integer in 1..100000";
+        return false;
+      }
+    } else if (a == "--compensator") {
+      if (!value(v)) return false;
+      o.compensator = v;
+      if (o.compensator != "none" && o.compensator != "conventional" && o.compensator != "kubo" &&
+          o.compensator != "proposed" && o.compensator != "proposed-sampled") {
+        error = "--compensator must be none, conventional, kubo, proposed or proposed-sampled";
+        return false;
+      }
+    } else if (a == "--initial-position") {
+      if (!value(v)) return false;
+      if (!to_double(v, o.initial_position_m) || !(o.initial_position_m > -1e3 && o.initial_position_m < 1e3)) {
+        error = "--initial-position must be a position in m, |x| < 1000";
+        return false;
+      }
+    } else if (a == "--status-rate") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.status_rate_hz) || o.status_rate_hz < 0 || o.status_rate_hz > 1000) {
+        error = "--status-rate must be an integer in 0..1000 Hz";
+        return false;
+      }
+    } else if (a == "--setpoint-timeout") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.setpoint_timeout_ms) || o.setpoint_timeout_ms < 0 || o.setpoint_timeout_ms > 60000) {
+        error = "--setpoint-timeout must be an integer in 0..60000 ms";
+        return false;
+      }
+    } else if (a == "--stats-json") {
+      if (!value(v)) return false;
+      o.stats_json = v;
+    } else {
+      error = "unknown option " + std::string(a) + " (see --help)";
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace axisd

@@ -1,0 +1,43 @@
+// axisd's run statistics: tick timing and the setpoint-to-first-tick latency of MOVE frames. Storage is reserved
+// before the loop starts: recording never allocates.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "firmware/node/axis_node.hpp"
+#include "hal/can.hpp"
+
+namespace axisd {
+
+class Stats {
+ public:
+  static constexpr std::size_t kMaxSamples = 1'000'000;
+  Stats() { latency_ns_.reserve(kMaxSamples); }
+
+  void tick(std::int64_t lateness_ns, std::int64_t period_ns) noexcept {
+    ticks_++;
+    if (lateness_ns > max_lateness_ns_) max_lateness_ns_ = lateness_ns;
+    sum_lateness_ns_ += static_cast<double>(lateness_ns);
+    if (lateness_ns > period_ns) late_ticks_++;
+  }
+  void resynced() noexcept { resyncs_++; }
+  void move(std::int64_t latency_ns) noexcept {
+    if (latency_ns_.size() < kMaxSamples) latency_ns_.push_back(latency_ns);
+  }
+
+  // JSON with the figures (docs/performance.md names the fields).
+  std::string json(const firmware::node::AxisNode& node, const hal::CanCounters& bus, bool lockstep,
+                   double period_s) const;
+
+ private:
+  std::uint64_t ticks_ = 0;
+  std::uint64_t late_ticks_ = 0;  // started more than one period after their deadline
+  std::uint64_t resyncs_ = 0;     // the loop fell behind by more than a period and restarted its schedule
+  std::int64_t max_lateness_ns_ = 0;
+  double sum_lateness_ns_ = 0.0;
+  std::vector<std::int64_t> latency_ns_;
+};
+
+}  // namespace axisd
