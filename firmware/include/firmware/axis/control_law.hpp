@@ -43,11 +43,10 @@ constexpr LawOutput<typename N::Value> control_law(const LawConfig<N>& c, contro
       c.target_band_counts > 0 && error_counts <= c.target_band_counts && error_counts >= -c.target_band_counts;
   o.u_sign = in_target_band ? 0 : control::sign_with_band(o.u, c.u_zero_band, c.neg_u_zero_band);
   o.u_f = compensator(control::CompensatorInput<V>{o.u, o.u_sign, velocity_cpw, v_sign});
-  const V raw = o.u + o.u_f;  // Eq. (3)
-  o.u_c = raw;
-  if (raw > c.torque_limit) o.u_c = c.torque_limit;
-  if (raw < c.neg_torque_limit) o.u_c = c.neg_torque_limit;
-  o.saturated = !(o.u_c == raw);
+  // Eq. (3), limited. The sum is limited exactly (fixed point: no saturation of the sum first, which the limit makes
+  // redundant); saturated compares with the sum as the number type forms it.
+  o.u_c = control::add_clamped(o.u, o.u_f, c.neg_torque_limit, c.torque_limit);
+  o.saturated = !(o.u_c == o.u + o.u_f);
   return o;
 }
 

@@ -3,6 +3,7 @@
 // v_sign == 0 means "v = 0", u_sign == 0 means "u = 0".
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "firmware/control/numeric.hpp"
@@ -20,9 +21,9 @@ enum class CompensatorKind : std::uint8_t {
 template <typename T>
 struct CompensatorInput {
   T u{};           // PD output
-  int u_sign = 0;  // sampled sign of u
+  int u_sign = 0;  // sampled sign of u: -1, 0 or +1
   T velocity{};    // velocity estimate (in the loop: counts per velocity window)
-  int v_sign = 0;  // sampled sign of v
+  int v_sign = 0;  // sampled sign of v: -1, 0 or +1
 };
 
 template <typename T>
@@ -120,92 +121,128 @@ struct SampledProposedConfig {
   bool pulsed = false;  // ramp levels only every other tick, f_u in between (impulsive break-away)
 };
 
+template <typename N>
+class Compensator;
+
 template <typename T>
 class SampledProposedCompensator {
  public:
   constexpr SampledProposedCompensator() = default;
   constexpr SampledProposedCompensator(const ProposedCompensator<T>& law, const SampledProposedConfig<T>& cfg) noexcept
-      : law_(law), cfg_(cfg) {}
+      : law_(law), cfg_(cfg) {
+    fu_[kPos] = law.fu_pos;
+    fu_[kNeg] = law.fu_neg;
+    fo_[kPos] = law.fo_pos;
+    fo_[kNeg] = law.fo_neg;
+    fu_command_[kPos] = law.fu_pos;   // Eq. (4) row 2
+    fu_command_[kNeg] = -law.fu_neg;  // Eq. (4) row 4
+    reset();
+  }
 
   // Forget the stop and what was learned (on enable, after a fault, when parameters change).
   constexpr void reset() noexcept {
     ramp_ = T{};
     ramp_sign_ = 0;
-    ramp_ticks_ = 0;
-    learned_[0] = learned_[1] = T{};
+    learn(+1, T{});
+    learn(-1, T{});
   }
 
   constexpr T operator()(const CompensatorInput<T>& in) noexcept {
     if (cfg_.ramp_per_tick <= T{}) return law_(in);
+    return ramped(in);
+  }
+
+  // The learned break-away force of a direction (+1 / -1), 0 while unknown.
+  [[nodiscard]] constexpr T learned(int direction) const noexcept { return learned_[direction > 0 ? kPos : kNeg]; }
+
+ private:
+  template <typename N>
+  friend class Compensator;  // calls ramped() directly: configure() has checked ramp_per_tick > 0
+
+  // The per-direction values below are indexed by the direction's sign + 1, so that a sign indexes them directly.
+  static constexpr int kNeg = 0;
+  static constexpr int kPos = 2;
+  // Widened before the + 1, so that the + 1 folds into the address.
+  static constexpr std::ptrdiff_t side(int sign) noexcept { return static_cast<std::ptrdiff_t>(sign) + 1; }
+
+  // Requires cfg_.ramp_per_tick > 0.
+  [[gnu::always_inline]] constexpr T ramped(const CompensatorInput<T>& in) noexcept {
     if (in.v_sign != 0) return moving(in);
-    ramp_ticks_ = 0;
     if (in.u_sign == 0) {  // Eq. (4) row 3: at rest with u = 0
       ramp_sign_ = 0;
-      last_command_ = in.u;
       return T{};
     }
     return at_rest(in);
   }
 
-  // The learned break-away force of a direction (+1 / -1), 0 while unknown.
-  [[nodiscard]] constexpr T learned(int direction) const noexcept { return learned_[direction > 0 ? 0 : 1]; }
-
- private:
   constexpr T at_rest(const CompensatorInput<T>& in) noexcept {
-    const bool pos = in.u_sign > 0;
-    const T fu = pos ? law_.fu_pos : law_.fu_neg;
-    const T fo = pos ? law_.fo_pos : law_.fo_neg;
+    const auto d = side(in.u_sign);
     if (ramp_sign_ != in.u_sign) {  // a new stop, or u changed sign while stuck: start the ramp
       ramp_sign_ = in.u_sign;
-      const T known = learned_[pos ? 0 : 1];
-      ramp_ = known > T{} ? known - cfg_.backoff - (pos ? in.u : -in.u) : fu;
-      if (ramp_ < fu) ramp_ = fu;
-      stop_ticks_ = 0;
-      pulse_off_ = false;
-    } else if (cfg_.pulsed && !pulse_off_) {
-      pulse_off_ = true;  // release after each level: a break-away ends in a short hop
-      return pos ? fu : -fu;
+      ramp_ = learned_[d] > T{} ? learned_[d] - cfg_.backoff - (in.u_sign > 0 ? in.u : -in.u) : fu_[d];
+      if (ramp_ < fu_[d]) ramp_ = fu_[d];
+      if (ramp_ > fo_[d]) ramp_ = fo_[d];
+      risen_ = false;
+      release_next_ = cfg_.pulsed;
+    } else if (release_next_) {
+      release_next_ = false;  // release after each level: a break-away ends in a short hop
+      return fu_command_[d];
     } else {
-      pulse_off_ = false;
-      ramp_ = ramp_ + cfg_.ramp_per_tick;
-      if (stop_ticks_ < 1000000) ++stop_ticks_;
+      release_next_ = cfg_.pulsed;
+      // ramp_ <= f_o here (it was capped when set, in this direction) and the step is > 0: the capped sum never
+      // goes below ramp_, so only the cap is checked (add_capped, fixed.hpp).
+      ramp_ = add_capped(ramp_, cfg_.ramp_per_tick, fo_[d]);
+      risen_ = true;
     }
-    if (ramp_ > fo) ramp_ = fo;
-    const T uf = pos ? ramp_ : -ramp_;  // Eq. (4) rows 1 and 5 (OC at rest), reached through the ramp
-    last_command_ = in.u + uf;
-    return uf;
+    last_u_ = in.u;
+    return in.u_sign > 0 ? ramp_ : -ramp_;  // Eq. (4) rows 1 and 5 (OC at rest), reached through the ramp
   }
 
   constexpr T moving(const CompensatorInput<T>& in) noexcept {
-    const bool pos = in.v_sign > 0;
-    // First tick of motion after a ramp that ran: the previous commands bracket the break-away force.
-    if (ramp_sign_ == in.v_sign && stop_ticks_ > 0 && ramp_ticks_ == 0) {
-      // The count may change a tick after the mass broke away: take the lower of the last two ramp levels.
-      learned_[pos ? 0 : 1] = (pos ? last_command_ : -last_command_) - cfg_.ramp_per_tick;
-    }
+    // First tick of motion after a ramp that rose (ramp_sign_ is cleared on every moving tick, so this is the
+    // first): the previous commands bracket the break-away force.
+    if (ramp_sign_ == in.v_sign && risen_) learn_break_away(in.v_sign);
     ramp_sign_ = 0;
-    stop_ticks_ = 0;
-    if (ramp_ticks_ < 1000000) ++ramp_ticks_;
-    T uf = law_(in);  // Eq. (4) rows 1, 2, 4, 5 for v != 0
-    const bool pushing = (in.v_sign > 0 && in.u_sign > 0) || (in.v_sign < 0 && in.u_sign < 0);
-    const T known = learned_[pos ? 0 : 1];
-    if (pushing && known > T{}) {  // Table 1 OC while moving: capped at the learned break-away plus the margin
+    // Eq. (4) rows 1, 2, 4, 5 for v != 0: u pushing the motion (Table 1 OC) or not (UC).
+    const auto d = side(in.v_sign);
+    return in.u_sign == in.v_sign ? oc_moving_[d] : fu_command_[d];
+  }
+
+  // The count may change a tick after the mass broke away: take the lower of the last two ramp levels. The last
+  // level's command u + u_f is formed here from its parts (ramp_ and last_u_ change only on a level's tick).
+  constexpr void learn_break_away(int direction) noexcept {
+    const bool pos = direction > 0;
+    const T last_command = last_u_ + (pos ? ramp_ : -ramp_);
+    learn(direction, (pos ? last_command : -last_command) - cfg_.ramp_per_tick);
+  }
+
+  // Sets a direction's learned break-away and what follows from it (rare: once per stop, and on reset).
+  constexpr void learn(int direction, T known) noexcept {
+    const bool pos = direction > 0;
+    const auto d = side(direction);
+    learned_[d] = known;
+    T oc = pos ? fo_[d] : -fo_[d];  // Eq. (4) rows 1 and 5
+    if (known > T{}) {              // Table 1 OC while moving: capped at the learned break-away plus the margin
       const T cap = known + cfg_.margin;
-      if (pos && uf > cap) uf = cap;
-      if (!pos && uf < -cap) uf = -cap;
+      if (pos && oc > cap) oc = cap;
+      if (!pos && oc < -cap) oc = -cap;
     }
-    return uf;  // last_command_ is only read on the first moving tick after a stop: no need to keep it here
+    oc_moving_[d] = oc;
   }
 
   ProposedCompensator<T> law_{};
   SampledProposedConfig<T> cfg_{};
-  T ramp_{};
-  T last_command_{};
-  T learned_[2] = {T{}, T{}};
+  // Per direction, kept in the form the tick reads them (no negation or cap on the tick).
+  T fu_[3] = {};          // f_u, a magnitude
+  T fo_[3] = {};          // f_o, a magnitude
+  T fu_command_[3] = {};  // the signed UC command, +f_u+ or -f_u- (Eq. 4 rows 2 and 4; the pulses' off level)
+  T oc_moving_[3] = {};   // the signed OC command while moving: +-f_o, capped at learned + margin once learned
+  T learned_[3] = {};     // the break-away force (a magnitude), 0 while unknown
+  T ramp_{};              // the ramp's level, a magnitude, <= f_o of its direction
+  T last_u_{};            // u on the last level's tick (not on the pulses' off ticks)
   int ramp_sign_ = 0;
-  bool pulse_off_ = false;
-  int stop_ticks_ = 0;  // ticks the current ramp has risen
-  int ramp_ticks_ = 0;  // ticks moving since the last stop
+  bool release_next_ = false;  // the next stuck tick is a pulse's off tick
+  bool risen_ = false;         // the current ramp has risen at least once
 };
 
 // The selected compensator: a switch on the kind, no virtual call, no heap. Holds the little state a sampled-data
@@ -227,15 +264,21 @@ class Compensator {
         proposed_,
         SampledProposedConfig<T>{N::value(p.breakaway_ramp_Nps / control_rate_hz), N::value(p.breakaway_margin_N),
                                  N::value(p.breakaway_backoff_N), p.breakaway_pulsed});
+    // Without a ramp proposed-sampled is plain Eq. (4) (SampledProposedCompensator::operator()): run it as that, so
+    // that the tick's fast path below needs no second test.
+    if (kind_ == CompensatorKind::proposed_sampled && sampled_.cfg_.ramp_per_tick <= T{}) {
+      kind_ = CompensatorKind::proposed;
+    }
   }
   constexpr void reset() noexcept { sampled_.reset(); }
 
   constexpr T operator()(const CompensatorInput<T>& in) noexcept {
+    if (kind_ == CompensatorKind::proposed_sampled) return sampled_.ramped(in);  // the shipped law: tested first
     switch (kind_) {
       case CompensatorKind::conventional: return conventional_(in);
       case CompensatorKind::kubo: return kubo_(in);
       case CompensatorKind::proposed: return proposed_(in);
-      case CompensatorKind::proposed_sampled: return sampled_(in);
+      case CompensatorKind::proposed_sampled: return sampled_(in);  // not reached: configure() maps it
       case CompensatorKind::none: break;
     }
     return NoCompensator<T>{}(in);

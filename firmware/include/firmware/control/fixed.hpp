@@ -73,10 +73,12 @@ class Fixed {
     // x + half cannot overflow for the products used here: |x| <= 2^62.
     return (x + (std::int64_t{1} << (s - 1))) >> s;
   }
+  // One compare in range (x fits when its low 32 bits, sign-extended, give x back; C++20 defines the narrowing).
   static constexpr std::int32_t saturate(std::int64_t x) noexcept {
-    if (x > kMaxRaw) return kMaxRaw;
-    if (x < kMinRaw) return kMinRaw;
-    return static_cast<std::int32_t>(x);
+    const auto low = static_cast<std::int32_t>(x);
+    if (low == x) [[likely]]
+      return low;
+    return x > 0 ? kMaxRaw : kMinRaw;
   }
 
  private:
@@ -106,11 +108,36 @@ constexpr Torque mul_sub(Gain kp, std::int32_t counts, Gain kd, Torque x) noexce
   return Torque::from_raw(Torque::saturate(p - d));
 }
 
+// min(a + b, cap) for b >= 0, equal to min(a + b saturated, cap) without its saturation: the sum is exact in 64 bits,
+// cannot fall below a (b >= 0), and above the range the cap (a Q15.16 value) wins either way.
+constexpr Torque add_capped(Torque a, Torque b, Torque cap) noexcept {
+  const std::int64_t sum = static_cast<std::int64_t>(a.raw()) + b.raw();
+  return sum > cap.raw() ? cap : Torque::from_raw(static_cast<std::int32_t>(sum));
+}
+
+// a + b limited to [lo, hi] (lo tested first, as the torque limit does), equal to the limit of a + b saturated: the sum
+// is exact in 64 bits, and beyond the 32-bit range the limit (a Q15.16 value) is what either form returns.
+constexpr Torque add_clamped(Torque a, Torque b, Torque lo, Torque hi) noexcept {
+  const std::int64_t sum = static_cast<std::int64_t>(a.raw()) + b.raw();
+  const std::int64_t capped = sum > hi.raw() ? hi.raw() : sum;
+  return Torque::from_raw(static_cast<std::int32_t>(sum < lo.raw() ? lo.raw() : capped));
+}
+
 // The same operations in float, so that the laws are written once for both.
 constexpr float mul_sub(float kp, std::int32_t counts, float kd, float x) noexcept {
   return kp * static_cast<float>(counts) - kd * x;
 }
 constexpr float mul(float gain, std::int32_t counts) noexcept { return gain * static_cast<float>(counts); }
 constexpr float mul(float gain, float x) noexcept { return gain * x; }
+constexpr float add_clamped(float a, float b, float lo, float hi) noexcept {
+  const float sum = a + b;
+  if (sum < lo) return lo;
+  if (sum > hi) return hi;
+  return sum;
+}
+constexpr float add_capped(float a, float b, float cap) noexcept {
+  const float sum = a + b;
+  return sum > cap ? cap : sum;
+}
 
 }  // namespace firmware::control
