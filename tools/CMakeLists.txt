@@ -1,5 +1,5 @@
 add_subdirectory(common)
 add_subdirectory(axis_sim)
 add_subdirectory(axis_stability)
-add_subdirectory(axisd)
+add_subdirectory(axis_daemon)
 add_subdirectory(axis_ctl)
