@@ -1,0 +1,149 @@
+"""Shared helpers of the vcan tests (tests/vcan/test_*.py): start axisd, build and parse the protocol's frames
+(docs/protocol.md, docs/axis.dbc), wait for replies. Not a test itself (no test_ prefix)."""
+import json
+import math
+import os
+import signal
+import struct
+import subprocess
+import sys
+import time
+
+try:
+    import can
+except ImportError as e:  # Debian's python3-can lives in /usr/bin/python3
+    sys.exit(f"FAIL: cannot import can ({e}); run with /usr/bin/python3, apt-get install python3-can")
+
+IFACE = os.environ.get("AXIS_IFACE", "vcan0")
+BIN = os.environ.get("AXIS_BIN_DIR", "build/host/bin")
+
+ENABLE, DISABLE, CLEAR_FAULT, MOVE, SET_PARAM, GET_PARAM, HOST_HEARTBEAT = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07
+STATUS, MOTION, PARAM_VALUE, ERROR, HEARTBEAT, ACK = 0x10, 0x11, 0x12, 0x13, 0x14, 0x15
+ERRORS = ["none", "wrong_length", "unknown_command", "unknown_parameter", "out_of_range", "not_finite",
+          "not_enabled", "outside_soft_limits", "rejected", "read_only", "in_fault", "remote_frame"]
+FLAG_AT_TARGET = 0x02
+FLAG_ERRORS_SUPPRESSED = 0x20
+PARAM = {"kp": 0, "kd": 1, "fo_pos": 3, "soft_limit_max_counts": 10, "status_rate_hz": 12, "protocol_version": 31}
+
+
+def fail(msg):
+    print(f"FAIL: {msg}", file=sys.stderr)
+    sys.exit(1)
+
+
+def can_id(node, cmd):
+    return (node << 5) | cmd
+
+
+def msg(node, cmd, data=b"", **kw):
+    return can.Message(arbitration_id=can_id(node, cmd), data=bytes(data), is_extended_id=False, **kw)
+
+
+def sync(ticks=1):
+    return can.Message(arbitration_id=0x001, data=b"" if ticks == 1 else struct.pack("<H", ticks), is_extended_id=False)
+
+
+def move(node, target_counts, v_mps=None, a_mps2=None):
+    data = struct.pack("<i", target_counts)
+    if v_mps is not None or a_mps2 is not None:
+        data += struct.pack("<HH", round((v_mps or 0) / 1e-4), round((a_mps2 or 0) / 1e-3))
+    return msg(node, MOVE, data)
+
+
+def set_param_f(node, pid, value):
+    return msg(node, SET_PARAM, struct.pack("<B3xf", pid, value))
+
+
+def set_param_i(node, pid, value):
+    return msg(node, SET_PARAM, struct.pack("<B3xi", pid, value))
+
+
+def decode(m):
+    """An axis -> host frame as (node, kind, fields), or None."""
+    if m.is_extended_id or m.is_error_frame or m.is_remote_frame:
+        return None
+    node, cmd, d = m.arbitration_id >> 5, m.arbitration_id & 0x1F, bytes(m.data)
+    if cmd == STATUS and len(d) == 8:
+        state, fault, flags, last_error, pos = struct.unpack("<BBBBi", d)
+        return node, "status", dict(state=state, fault=fault, flags=flags, last_error=last_error, position=pos)
+    if cmd == MOTION and len(d) == 8:
+        v, u, uc, tick = struct.unpack("<hhhH", d)
+        return node, "motion", dict(velocity=v * 1e-4, u=u * 0.01, u_c=uc * 0.01, tick=tick)
+    if cmd == ERROR and len(d) == 4:
+        return node, "error", dict(code=d[0], name=ERRORS[d[0]] if d[0] < len(ERRORS) else "?", command=d[1],
+                                   param=d[2], detail=d[3])
+    if cmd == ACK and len(d) == 1:
+        return node, "ack", dict(command=d[0])
+    if cmd == PARAM_VALUE and len(d) == 8:
+        return node, "param", dict(id=d[0], f=struct.unpack("<f", d[4:])[0], i=struct.unpack("<i", d[4:])[0])
+    if cmd == HEARTBEAT and len(d) == 2:
+        return node, "heartbeat", dict(state=d[0], counter=d[1])
+    return None
+
+
+def bus(**kw):
+    return can.Bus(interface="socketcan", channel=IFACE, **kw)
+
+
+def wait_for(b, pred, timeout_s=10.0, what="a reply"):
+    """Receives until pred(decoded) is true; returns that decoded frame (fails the test on timeout)."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        m = b.recv(timeout=max(0.0, end - time.monotonic()))
+        if m is None:
+            break
+        d = decode(m)
+        if d is not None and pred(d):
+            return d
+    fail(f"no {what} within {timeout_s} s")
+
+
+def request(b, m, node=1, timeout_s=10.0):
+    """Sends a command and returns the node's ACK, ERROR or PARAM_VALUE reply to it."""
+    b.send(m)
+    return wait_for(b, lambda d: d[0] == node and d[1] in ("ack", "error", "param"), timeout_s,
+                    f"reply to 0x{m.arbitration_id:03X}")
+
+
+class Axisd:
+    """An axisd process; stop() sends SIGTERM and returns its --stats-json statistics."""
+
+    def __init__(self, node=1, lockstep=False, extra=()):
+        self.stats_path = os.path.abspath(f"axisd-stats-{os.getpid()}-{node}.json")
+        cmd = [os.path.join(BIN, "axisd"), "--iface", IFACE, "--node", str(node), "--stats-json", self.stats_path,
+               "--quiet"]
+        if lockstep:
+            cmd.append("--lockstep")
+        cmd += list(extra)
+        self.proc = subprocess.Popen(cmd)
+        self.node = node
+
+    def wait_ready(self, b, timeout_s=20.0):
+        """Polls GET_PARAM protocol_version until the node answers (the process needs a moment to start)."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if self.proc.poll() is not None:
+                fail(f"axisd (node {self.node}) exited with {self.proc.returncode}")
+            b.send(msg(self.node, GET_PARAM, [PARAM["protocol_version"]]))
+            m = b.recv(timeout=0.3)
+            while m is not None:
+                d = decode(m)
+                if d and d[0] == self.node and d[1] == "param" and d[2]["id"] == PARAM["protocol_version"]:
+                    return
+                m = b.recv(timeout=0.05)
+        fail(f"axisd node {self.node} did not answer within {timeout_s} s")
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                fail(f"axisd node {self.node} did not stop on SIGTERM")
+        if self.proc.returncode != 0:
+            fail(f"axisd node {self.node} exited with {self.proc.returncode}")
+        with open(self.stats_path) as f:
+            stats = json.load(f)
+        os.unlink(self.stats_path)
+        return stats
