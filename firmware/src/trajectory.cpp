@@ -67,9 +67,8 @@ std::int32_t TrapezoidalProfile::step() noexcept {
   const float dir = remaining > 0.0F ? 1.0F : (remaining < 0.0F ? -1.0F : 0.0F);
   // The fastest velocity from which the axis can still stop at the target in whole ticks: braking from v in steps of
   // amax covers v^2/(2*amax) + v/2, so v = sqrt(amax^2/4 + 2*amax*d) - amax/2. Capped by the velocity limit.
-  float speed = amax_ > 0.0F
-                    ? std::sqrt(0.25F * amax_ * amax_ + 2.0F * amax_ * std::fabs(remaining)) - 0.5F * amax_
-                    : std::fabs(remaining);
+  float speed = amax_ > 0.0F ? std::sqrt(0.25F * amax_ * amax_ + 2.0F * amax_ * std::fabs(remaining)) - 0.5F * amax_
+                             : std::fabs(remaining);
   if (vmax_ > 0.0F && speed > vmax_) speed = vmax_;
   float v = dir * speed;
   if (amax_ > 0.0F) {  // the acceleration limit, also while braking from a replanned move
