@@ -6,11 +6,3 @@ target_link_libraries(axis_ctl_lib PUBLIC axis_firmware)
 
 add_executable(axisctl main.cpp client.cpp commands.cpp)
 target_link_libraries(axisctl PRIVATE axis_ctl_lib axis_socketcan)
-
-# tests/ is added after tools/: link its test binary to the library once the top directory is done.
-function(axis_ctl_link_tests)
-  if(TARGET axis_tests)
-    target_link_libraries(axis_tests PRIVATE axis_ctl_lib)
-  endif()
-endfunction()
-cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL axis_ctl_link_tests)
