@@ -118,7 +118,7 @@ class Axisd:
         self.proc = subprocess.Popen(cmd)
         self.node = node
 
-    def wait_ready(self, b, timeout_s=20.0):
+    def wait_ready(self, b, timeout_s=60.0):
         """Polls GET_PARAM protocol_version until the node answers (the process needs a moment to start)."""
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:

@@ -96,7 +96,7 @@ void run_realtime(Sim& s, int budget, double duration_s) {
     const std::int64_t woke = now_ns(CLOCK_MONOTONIC);
     const std::int64_t woke_rt = now_ns(CLOCK_REALTIME);
     // Frames first (bounded), so that a setpoint received during the sleep is used by this very tick.
-    (void)s.node.poll(budget);
+    if (s.node.poll(budget).frames >= budget) s.stats.budget_used_up();
     run_tick(s);
     const auto m = s.node.take_move_applied();
     if (m.valid && m.frame_timestamp_ns > 0) s.stats.move(woke_rt - static_cast<std::int64_t>(m.frame_timestamp_ns));
@@ -124,7 +124,9 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  auto opened = hal::socketcan::SocketCanBus::open(o.iface);
+  hal::socketcan::SocketCanOptions can_options;
+  can_options.receive_buffer_bytes = o.rx_buffer_bytes;
+  auto opened = hal::socketcan::SocketCanBus::open(o.iface, can_options);
   if (!opened) {
     std::fprintf(stderr, "axisd: %s\n", opened.error.c_str());
     return 4;

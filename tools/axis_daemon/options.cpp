@@ -41,6 +41,8 @@ void print_help() {
       "  --duration S           real time: stop after S seconds (0: run until signalled) [default 0]\n"
       "  --poll-budget N        frames handled at most per tick; the rest wait in the socket queue, so a flood\n"
       "                         cannot stretch a tick [default %d]\n"
+      "  --rx-buffer BYTES      the CAN socket's receive buffer (SO_RCVBUF; the kernel doubles it, capped by\n"
+      "                         net.core.rmem_max): frames beyond the budget wait there [default: the kernel's]\n"
       "  --compensator K        none | conventional | kubo | proposed | proposed-sampled [default %s]\n"
       "  --initial-position M   the plant's position at start, m [default 0]\n"
       "  --status-rate HZ       STATUS/MOTION rate at start (parameter status_rate_hz) [default %d]\n"
@@ -97,6 +99,12 @@ bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
       if (!value(v)) return false;
       if (!to_int(v, o.poll_budget) || o.poll_budget < 1 || o.poll_budget > 100000) {
         error = "--poll-budget must be an integer in 1..100000";
+        return false;
+      }
+    } else if (a == "--rx-buffer") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.rx_buffer_bytes) || o.rx_buffer_bytes < 1024 || o.rx_buffer_bytes > 256 * 1024 * 1024) {
+        error = "--rx-buffer must be a number of bytes in 1024..268435456";
         return false;
       }
     } else if (a == "--compensator") {

@@ -12,6 +12,7 @@ struct Options {
   bool lockstep = false;    // time advances by SYNC frames only (deterministic; for tests)
   double duration_s = 0.0;  // real time: stop after this long (0: until SIGINT/SIGTERM)
   int poll_budget = 64;     // frames handled at most per tick (real time) or per poll (lock-step)
+  int rx_buffer_bytes = 0;  // SO_RCVBUF of the CAN socket (0: the kernel's default)
   std::string compensator = "proposed-sampled";
   double initial_position_m = 0.0;
   int status_rate_hz = 100;

@@ -26,7 +26,7 @@ std::string Stats::json(const firmware::node::AxisNode& node, const hal::CanCoun
   char buf[2048];
   std::snprintf(buf, sizeof buf,
                 "{\"mode\": \"%s\", \"node\": %u, \"ticks\": %llu, \"late_ticks\": %llu, \"resyncs\": %llu, "
-                "\"mean_lateness_us\": %.1f, \"max_lateness_us\": %.1f, "
+                "\"budget_used_up\": %llu, \"mean_lateness_us\": %.1f, \"max_lateness_us\": %.1f, "
                 "\"moves\": %zu, \"latency_median_us\": %.1f, \"latency_p99_us\": %.1f, \"latency_max_us\": %.1f, "
                 "\"latency_median_ticks\": %.2f, \"latency_p99_ticks\": %.2f, "
                 "\"frames_handled\": %u, \"errors_sent\": %u, \"errors_suppressed\": %u, \"tx_dropped\": %u, "
@@ -35,6 +35,7 @@ std::string Stats::json(const firmware::node::AxisNode& node, const hal::CanCoun
                 "\"state\": \"%s\", \"fault\": \"%s\", \"position_counts\": %d}\n",
                 lockstep ? "lockstep" : "realtime", node.node_id(), static_cast<unsigned long long>(ticks_),
                 static_cast<unsigned long long>(late_ticks_), static_cast<unsigned long long>(resyncs_),
+                static_cast<unsigned long long>(budget_used_up_),
                 ticks_ > 0 ? sum_lateness_ns_ / static_cast<double>(ticks_) / 1e3 : 0.0,
                 static_cast<double>(max_lateness_ns_) / 1e3, latency_ns_.size(), med, p99, mx, med / period_us,
                 p99 / period_us, c.frames_handled, c.errors_sent, c.errors_suppressed, c.tx_dropped, c.conflicts,

@@ -23,6 +23,8 @@ class Stats {
     if (lateness_ns > period_ns) late_ticks_++;
   }
   void resynced() noexcept { resyncs_++; }
+  // A tick's poll took its whole budget: frames were left in the queue (the budget, not the CPU, was the limit).
+  void budget_used_up() noexcept { budget_used_up_++; }
   void move(std::int64_t latency_ns) noexcept {
     if (latency_ns_.size() < kMaxSamples) latency_ns_.push_back(latency_ns);
   }
@@ -34,7 +36,8 @@ class Stats {
  private:
   std::uint64_t ticks_ = 0;
   std::uint64_t late_ticks_ = 0;  // started more than one period after their deadline
-  std::uint64_t resyncs_ = 0;     // the loop fell behind by more than a period and restarted its schedule
+  std::uint64_t budget_used_up_ = 0;
+  std::uint64_t resyncs_ = 0;  // the loop fell behind by more than a period and restarted its schedule
   std::int64_t max_lateness_ns_ = 0;
   double sum_lateness_ns_ = 0.0;
   std::vector<std::int64_t> latency_ns_;
