@@ -157,11 +157,16 @@ hal::CanFrame encode_motion(std::uint8_t node, const Motion& m) noexcept {
   return f;
 }
 
-hal::CanFrame encode_param_value(std::uint8_t node, ParamId id, ParamValue v) noexcept {
-  hal::CanFrame f = frame(node, Command::param_value, 8);
+// SET_PARAM and PARAM_VALUE share one layout: id, three reserved bytes (0), the value's 32 bits.
+static hal::CanFrame param_frame(std::uint8_t node, Command c, ParamId id, ParamValue v) noexcept {
+  hal::CanFrame f = frame(node, c, 8);
   f.data[0] = static_cast<std::uint8_t>(id);
   put_u32(f, 4, v.bits);
   return f;
+}
+
+hal::CanFrame encode_param_value(std::uint8_t node, ParamId id, ParamValue v) noexcept {
+  return param_frame(node, Command::param_value, id, v);
 }
 
 hal::CanFrame encode_error(std::uint8_t node, ErrorCode code, std::uint8_t command, std::uint8_t param,
@@ -202,10 +207,7 @@ hal::CanFrame encode_move(std::uint8_t node, std::int32_t target_counts, float m
 }
 
 hal::CanFrame encode_set_param(std::uint8_t node, ParamId id, ParamValue v) noexcept {
-  hal::CanFrame f = frame(node, Command::set_param, 8);
-  f.data[0] = static_cast<std::uint8_t>(id);
-  put_u32(f, 4, v.bits);
-  return f;
+  return param_frame(node, Command::set_param, id, v);
 }
 
 hal::CanFrame encode_get_param(std::uint8_t node, ParamId id) noexcept {
