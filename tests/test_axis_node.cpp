@@ -86,6 +86,11 @@ TEST_CASE("node: enable, move along the profile, at target", "[node]") {
   rig.ticks(1);
   CHECK(rig.node.take_move_applied().valid);
   CHECK(rig.node.status().flags & protocol::kFlagProfileActive);
+  rig.ticks(20);
+  // A second ENABLE while enabled is acknowledged and leaves the move alone.
+  CHECK(rig.request(protocol::encode_simple(Rig::kNode, Command::enable)).kind == Reply::Kind::ack);
+  CHECK(rig.node.profile().active());
+  CHECK(rig.node.profile().target_counts() == 5000);
   rig.ticks(1000);  // 5 mm at 50 mm/s: 100 ms + 50 ms of ramps, then settling
   const auto s = rig.node.status();
   CHECK(s.state == static_cast<std::uint8_t>(axis::AxisState::enabled));

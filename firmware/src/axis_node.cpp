@@ -108,6 +108,7 @@ void AxisNode::command(const Request& r, const hal::CanFrame& f) noexcept {
   const auto cmd = static_cast<std::uint8_t>(r.command);
   switch (r.command) {
     case Command::enable:
+      if (axis_.state() == axis::AxisState::enabled) break;  // already enabled: a running move goes on
       if (!axis_.enable()) {
         reply_error(ErrorCode::in_fault, cmd);
         return;
