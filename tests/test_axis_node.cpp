@@ -184,6 +184,27 @@ TEST_CASE("node: the setpoint timeout holds, disables or faults", "[node]") {
   }
 }
 
+TEST_CASE("node: a node setting leaves the control law's state alone", "[node]") {
+  // Two identical rigs; one gets node settings written in the middle of a move: the motion must be identical.
+  Rig a, b;
+  for (Rig* r : {&a, &b}) {
+    r->request(protocol::encode_simple(Rig::kNode, Command::enable));
+    r->request(protocol::encode_move(Rig::kNode, 3000, 0.05F, 1.0F));
+  }
+  a.ticks(50);
+  b.ticks(50);
+  CHECK(b.request(protocol::encode_set_param(Rig::kNode, ParamId::status_rate_hz, ParamValue::of_int(50))).kind ==
+        Reply::Kind::param_value);
+  CHECK(b.request(protocol::encode_set_param(Rig::kNode, ParamId::setpoint_timeout_ms, ParamValue::of_int(0))).kind ==
+        Reply::Kind::param_value);
+  for (int i = 0; i < 400; ++i) {
+    a.ticks(1);
+    b.ticks(1);
+    REQUIRE(a.ax.telemetry().law.u_c == b.ax.telemetry().law.u_c);
+    REQUIRE(a.ax.telemetry().position_counts == b.ax.telemetry().position_counts);
+  }
+}
+
 TEST_CASE("node: without a first heartbeat the timeout is not armed", "[node]") {
   Rig rig;
   rig.request(protocol::encode_simple(Rig::kNode, Command::enable));

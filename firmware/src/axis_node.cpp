@@ -158,7 +158,18 @@ void AxisNode::set_param(const Request& r) noexcept {
   protocol::NodeConfig candidate = config_;
   protocol::set(candidate, r.param, r.value);
   axis::ParamError detail = axis::ParamError::ok;
-  const ErrorCode e = configure(candidate, &detail);
+  ErrorCode e = ErrorCode::none;
+  if (protocol::is_node_setting(r.param)) {
+    // Not the law's: reconfiguring the axis would reset its estimator and the learned break-away mid-move.
+    if (protocol::node_settings_valid(candidate.node)) {
+      config_.node = candidate.node;
+      apply_node_settings();
+    } else {
+      e = ErrorCode::out_of_range;
+    }
+  } else {
+    e = configure(candidate, &detail);
+  }
   const auto cmd = static_cast<std::uint8_t>(Command::set_param);
   if (e != ErrorCode::none) {
     reply_error(e, cmd, static_cast<std::uint8_t>(r.param), static_cast<std::uint8_t>(detail));

@@ -134,6 +134,19 @@ ValueCheck check_value(const ParamInfo& info, ParamValue v) noexcept {
   return (f >= info.min_f && f <= info.max_f) ? ValueCheck::ok : ValueCheck::out_of_range;
 }
 
+bool is_node_setting(ParamId id) noexcept {
+  switch (id) {
+    case ParamId::soft_limit_min_counts:
+    case ParamId::soft_limit_max_counts:
+    case ParamId::status_rate_hz:
+    case ParamId::setpoint_timeout_ms:
+    case ParamId::timeout_action:
+    case ParamId::profile_velocity_mps:
+    case ParamId::profile_acceleration_mps2: return true;
+    default: return false;
+  }
+}
+
 bool node_settings_valid(const NodeSettings& s) noexcept {
   return s.soft_limit_min_counts <= s.soft_limit_max_counts && s.status_rate_hz >= 0 && s.status_rate_hz <= 1000 &&
          s.setpoint_timeout_ms >= 0 && s.setpoint_timeout_ms <= 60000 &&

@@ -103,6 +103,9 @@ bool set(NodeConfig& c, ParamId id, ParamValue v) noexcept;
 enum class ValueCheck : std::uint8_t { ok, not_finite, out_of_range };
 // The value against the parameter's type and range (a float must be finite).
 ValueCheck check_value(const ParamInfo& info, ParamValue v) noexcept;
+// True for the parameters that live in NodeSettings (soft limits, status rate, timeout, profile limits): setting
+// them leaves the control law, its validation and its state alone.
+bool is_node_setting(ParamId id) noexcept;
 // The node settings as a whole (e.g. soft_limit_min_counts <= soft_limit_max_counts).
 bool node_settings_valid(const NodeSettings& s) noexcept;
 
