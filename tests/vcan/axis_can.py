@@ -98,8 +98,16 @@ def wait_for(b, pred, timeout_s=10.0, what="a reply"):
     fail(f"no {what} within {timeout_s} s")
 
 
+def drain(b):
+    """Discards what the socket has queued: a socket that was not read for a while (the status stream keeps coming)
+    may have a full receive queue, and the kernel would drop the reply we are about to wait for."""
+    while b.recv(timeout=0) is not None:
+        pass
+
+
 def request(b, m, node=1, timeout_s=10.0):
     """Sends a command and returns the node's ACK, ERROR or PARAM_VALUE reply to it."""
+    drain(b)
     b.send(m)
     return wait_for(b, lambda d: d[0] == node and d[1] in ("ack", "error", "param"), timeout_s,
                     f"reply to 0x{m.arbitration_id:03X}")

@@ -45,6 +45,7 @@ try:
                 fail(f"{name}: expected ERROR {code} for command 0x{cmd:02X}, got {r}")
             print(f"ok: {name} -> ERROR {code}")
         # Frames that are not this node's get no answer at all: extended ids, other nodes, a malformed SYNC.
+        drain(b)
         for m in [can.Message(arbitration_id=0x021, data=b"", is_extended_id=True), msg(2, 0x0C),
                   can.Message(arbitration_id=0x001, data=b"\x00\x00", is_extended_id=False)]:
             b.send(m)
@@ -68,6 +69,7 @@ try:
                                is_extended_id=False))
             sent += 1
         time.sleep(0.5)
+        drain(b)  # unread for the whole random phase: its queue may be full
         b.send(msg(1, GET_PARAM, [PARAM["kp"]]))
         wait_for(b, lambda d: d[0] == 1 and d[1] == "param" and d[2]["id"] == PARAM["kp"], what="GET kp after random")
         st = wait_for(b, lambda d: d[0] == 1 and d[1] == "status", what="STATUS after random frames")[2]
