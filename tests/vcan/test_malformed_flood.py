@@ -78,7 +78,8 @@ try:
         print(f"ok: {sent} random frames, axis still enabled at {st['position']}")
 
     # 3. A flood of malformed frames (ENABLE with DLC 1) at full rate (cangen -g 0), while a second socket records
-    # the node's STATUS/MOTION and ERROR frames from just before the flood until shortly after it.
+    # the node's STATUS/MOTION and ERROR frames: for a second before the flood (the baseline tick rate) until
+    # shortly after it. Tick rates come from MOTION's tick field at the frames' kernel receive timestamps.
     statuses, errors, ticks, suppressed = [], 0, [], False
     with bus() as rec:
         rec.set_filters([{"can_id": 0x030, "can_mask": 0x7FC, "extended": False}])  # 0x030..0x033
@@ -97,17 +98,21 @@ try:
                     statuses.append(d[2])
                     suppressed |= bool(d[2]["flags"] & FLAG_ERRORS_SUPPRESSED)
                 elif d and d[1] == "motion":
-                    ticks.append(d[2]["tick"])
+                    ticks.append((m.timestamp, d[2]["tick"]))
                 elif d and d[1] == "error" and d[2]["name"] == "wrong_length":
                     errors += 1
 
         give_up = float("inf")
         recorder = threading.Thread(target=record, daemon=True)
         recorder.start()
+        t_base = time.time()
+        time.sleep(1.0)
         t0 = time.monotonic()
+        t0_wall = time.time()
         flood = subprocess.run(["cangen", IFACE, "-g", "0", "-I", "021", "-L", "1", "-D", "00", "-n", "20000"],
                                capture_output=True, text=True, timeout=300)
         elapsed = time.monotonic() - t0
+        t1_wall = time.time()
         time.sleep(0.5)
         with bus() as b:  # end the status stream, so that the recorder can drain its queue and stop
             b.send(set_param_i(1, PARAM["status_rate_hz"], 0))
@@ -118,9 +123,20 @@ try:
         recorder.join(timeout=90)
         if flood.returncode != 0:
             print(f"note: cangen exited {flood.returncode}: {flood.stderr.strip()}")
-    span = (ticks[-1] - ticks[0]) % 65536 if len(ticks) > 1 else 0
+
+    def tick_rate(start, end):
+        """Ticks per second over [start, end] (wall clock), from the MOTION frames received in it."""
+        inside = [(ts, tick) for ts, tick in ticks if start <= ts <= end]
+        if len(inside) < 2:
+            return 0.0, 0
+        span = (inside[-1][1] - inside[0][1]) % 65536
+        return span / max(inside[-1][0] - inside[0][0], 1e-3), span
+
+    base_rate, _ = tick_rate(t_base, t0_wall)
+    flood_rate, span = tick_rate(t0_wall, t1_wall)
     print(f"flood: 20000 frames in {elapsed:.2f} s ({20000 / elapsed:.0f} frames/s), {errors} ERROR replies, "
-          f"{len(statuses)} STATUS frames over {span} ticks, suppression flagged: {suppressed}")
+          f"{len(statuses)} STATUS frames; tick rate {base_rate:.0f}/s before, {flood_rate:.0f}/s during the flood "
+          f"({span} ticks); suppression flagged: {suppressed}")
     if errors == 0:
         fail("no ERROR reply to the flood's malformed frames")
     if not suppressed:
@@ -135,10 +151,14 @@ print(f"axisd: {stats}")
 if stats["frames_handled"] < 20000:
     print(f"note: axisd handled {stats['frames_handled']} frames; the rest were dropped by the kernel "
           f"(bus_rx_dropped {stats['bus_rx_dropped']})")
-# The emulated VM misses up to a third of its ticks even idle when its host is busy (docs/performance.md), so this
-# is a floor that catches a tick starved by the flood, not a real-time check (bench/can_bench.py measures that).
-if span < 0.3 * elapsed * 1000:
-    fail(f"the tick ran {span} ticks during a flood of {elapsed:.2f} s: below 30 % of the 1 kHz rate")
+# The emulated VM's own tick rate depends on how busy its host is (docs/performance.md: idle runs miss up to 43 % of
+# their ticks under load), so the flood is judged against the rate just before it. On a busy host the flood's
+# in-kernel delivery alone (cangen and the vcan receive path in the same emulated VM) takes up to two thirds of the
+# VM's CPU, whatever axisd does (it then handles only what its time bound allows and the kernel drops the rest), so
+# the floor is a quarter: it catches a tick that the flood stops, not a real-time deadline. bench/can_bench.py
+# measures the real-time figures.
+if flood_rate < 0.25 * base_rate or flood_rate < 50:
+    fail(f"the tick ran at {flood_rate:.0f}/s during the flood against {base_rate:.0f}/s just before it")
 if stats["errors_sent"] > 4 * stats["ticks"]:
     fail(f"{stats['errors_sent']} error replies in {stats['ticks']} ticks: above the budget of 4 per tick")
 if stats["state"] != "enabled":

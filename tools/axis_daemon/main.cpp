@@ -84,6 +84,27 @@ void run_lockstep(Sim& s, hal::socketcan::SocketCanBus& bus, int budget) {
   }
 }
 
+// Handles received frames one at a time until `budget` frames are used up, none is pending, or the monotonic clock
+// reaches `until_ns`. Returns the frames handled; `left` tells whether frames may remain queued.
+int poll_until(firmware::node::AxisNode& node, int budget, std::int64_t until_ns, bool& left) {
+  int n = 0;
+  left = false;
+  while (n < budget) {
+    if (now_ns(CLOCK_MONOTONIC) >= until_ns) {
+      left = true;
+      break;
+    }
+    if (node.poll(1).frames == 0) return n;
+    n++;
+  }
+  if (n >= budget) left = true;
+  return n;
+}
+
+// Frame handling is bounded in frames (--poll-budget per period) and in time: before the tick at most a fifth of a
+// period (so that a setpoint received during the sleep is used by this very tick, and a flood cannot delay the
+// tick by more than that), after it until 70 % of the period. Frames beyond either bound wait in the socket's
+// queue (or, when that overflows, are dropped by the kernel and counted): a flood costs frames, never the tick.
 void run_realtime(Sim& s, int budget, double duration_s) {
   const auto period_ns = static_cast<std::int64_t>(s.period_s * 1e9);
   const std::int64_t start = now_ns(CLOCK_MONOTONIC);
@@ -95,11 +116,13 @@ void run_realtime(Sim& s, int budget, double duration_s) {
     }
     const std::int64_t woke = now_ns(CLOCK_MONOTONIC);
     const std::int64_t woke_rt = now_ns(CLOCK_REALTIME);
-    // Frames first (bounded), so that a setpoint received during the sleep is used by this very tick.
-    if (s.node.poll(budget).frames >= budget) s.stats.budget_used_up();
+    bool left = false;
+    const int before = poll_until(s.node, budget, woke + period_ns / 5, left);
     run_tick(s);
     const auto m = s.node.take_move_applied();
     if (m.valid && m.frame_timestamp_ns > 0) s.stats.move(woke_rt - static_cast<std::int64_t>(m.frame_timestamp_ns));
+    if (left) (void)poll_until(s.node, budget - before, deadline + period_ns * 7 / 10, left);
+    if (left) s.stats.budget_used_up();
     s.stats.tick(woke - deadline, period_ns);
     deadline += period_ns;
     if (now_ns(CLOCK_MONOTONIC) > deadline + period_ns) {  // fell behind by more than a period: restart the schedule

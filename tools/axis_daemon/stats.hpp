@@ -23,7 +23,7 @@ class Stats {
     if (lateness_ns > period_ns) late_ticks_++;
   }
   void resynced() noexcept { resyncs_++; }
-  // A tick's poll took its whole budget: frames were left in the queue (the budget, not the CPU, was the limit).
+  // A period's frame handling reached its bound (frames or time) with frames possibly left in the queue.
   void budget_used_up() noexcept { budget_used_up_++; }
   void move(std::int64_t latency_ns) noexcept {
     if (latency_ns_.size() < kMaxSamples) latency_ns_.push_back(latency_ns);
