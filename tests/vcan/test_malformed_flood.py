@@ -146,7 +146,6 @@ try:
         fail(f"after the flood the axis is not enabled at 1000: {last}")
 finally:
     stats = ax.stop()
-wall_ticks = stats["ticks"]
 print(f"axisd: {stats}")
 if stats["frames_handled"] < 20000:
     print(f"note: axisd handled {stats['frames_handled']} frames; the rest were dropped by the kernel "
