@@ -54,8 +54,8 @@ struct Rig {
     hal::CanFrame f;
     while (host.receive(f) == hal::CanStatus::ok) {
       const Reply r = protocol::decode_reply(f);
-      const bool periodic =
-          r.kind == Reply::Kind::status || r.kind == Reply::Kind::motion || r.kind == Reply::Kind::heartbeat;
+      const bool periodic = r.kind == Reply::Kind::status || r.kind == Reply::Kind::motion ||
+                            r.kind == Reply::Kind::heartbeat || r.kind == Reply::Kind::drive_status;
       if (include_periodic || !periodic) out.push_back(r);
     }
     return out;
@@ -120,6 +120,7 @@ TEST_CASE("node: status frames at the configured rate, heartbeat every 100 ticks
 TEST_CASE("node: soft limits refuse a target and keep the old one", "[node]") {
   Rig rig;
   rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
+  rig.ticks(1);  // the first enabled tick holds the position; the profile starts there
   REQUIRE(rig.request(protocol::encode_set_param(Rig::kNode, ParamId::soft_limit_max_counts, ParamValue::of_int(2000)))
               .kind == Reply::Kind::param_value);
   rig.request(protocol::encode_move(Rig::kNode, 1500));
@@ -255,4 +256,24 @@ TEST_CASE("node: random frames never crash it, never exceed the torque limit, ne
   CHECK(std::abs(rig.ax.telemetry().position_counts - 2000) <= 5);
   CHECK(std::memcmp(&before.node, &rig.node.config().node, sizeof before.node) == 0);
   CHECK(rig.node.config().axis.gains.kp == before.axis.gains.kp);
+}
+
+TEST_CASE("node: ENABLE before the first tick holds the position the drive reports, not count 0", "[node]") {
+  // Issue 7/10: the plant powers up 10 mm from zero and ENABLE (then a MOVE) arrive before the node's first tick.
+  for (const bool with_move : {false, true}) {
+    INFO("with a MOVE before the first tick: " << with_move);
+    Rig rig;
+    rig.plant.reset(0.010);
+    CHECK(rig.request(protocol::encode_simple(Rig::kNode, Command::enable)).kind == Reply::Kind::ack);
+    if (with_move) CHECK(rig.request(protocol::encode_move(Rig::kNode, 10'200)).kind == Reply::Kind::ack);
+    float worst_command = 0.0F;
+    for (int i = 0; i < 20; ++i) {
+      rig.ticks(1);
+      worst_command = std::max(worst_command, std::fabs(rig.ax.telemetry().law.u_c));
+      if (i == 0) CHECK(rig.ax.telemetry().target_counts == 10'000);
+    }
+    CHECK(worst_command < 30.0F);  // no run toward count 0 at the torque limit (100 N)
+    rig.ticks(2000);
+    CHECK(std::abs(rig.ax.telemetry().position_counts - (with_move ? 10'200 : 10'000)) <= 5);
+  }
 }

@@ -175,6 +175,7 @@ TEST_CASE("dbc: one message per command of node 1 and the SYNC, with the encoder
       {Command::error, encode_error(1, ErrorCode::none, 0, 0, 0).len},
       {Command::heartbeat, encode_heartbeat(1, 0, 0).len},
       {Command::ack, encode_ack(1, 0).len},
+      {Command::drive_status, encode_drive_status(1, {}).len},
   };
   REQUIRE(dbc().size() == lengths.size() + 1);
   for (const auto& [c, len] : lengths) {
@@ -271,6 +272,23 @@ TEST_CASE("dbc: STATUS, MOTION, ERROR, HEARTBEAT and ACK read as the encoder wro
   CHECK(get(*msg(Command::heartbeat).find("state"), fh) == 1);
   CHECK(get(*msg(Command::heartbeat).find("counter"), fh) == 200);
   CHECK(get(*msg(Command::ack).find("command"), encode_ack(1, 4)) == 4);
+  // DRIVE_STATUS: the EMCY code of a drive fault, and the object and abort code of a failed boot.
+  Message& ds = msg(Command::drive_status);
+  const hal::CanFrame fd = encode_drive_status(1, {hal::DriveState::fault, hal::DriveFault::drive_reported, 0x2310});
+  CHECK(get(*ds.find("drive_state"), fd) == static_cast<int>(hal::DriveState::fault));
+  CHECK(get(*ds.find("drive_fault"), fd) == static_cast<int>(hal::DriveFault::drive_reported));
+  CHECK(get(*ds.find("code"), fd) == 0x2310);
+  CHECK(get(*ds.find("abort_code"), fd) == 0);
+  const hal::CanFrame fb =
+      encode_drive_status(1, {hal::DriveState::fault, hal::DriveFault::boot_failed, 0, 0x606100U, 0x06090030U});
+  CHECK(get(*ds.find("code"), fb) == 0x6061);
+  CHECK(get(*ds.find("subindex"), fb) == 0);
+  CHECK(get(*ds.find("abort_code"), fb) == 0x06090030);
+  const Reply rb = decode_reply(fb);
+  REQUIRE(rb.kind == Reply::Kind::drive_status);
+  CHECK(rb.drive.object == 0x606100U);
+  CHECK(rb.drive.abort_code == 0x06090030U);
+  CHECK(decode_reply(fd).drive.error_code == 0x2310);
 }
 
 TEST_CASE("dbc: every parameter is a multiplexed signal of SET_PARAM and PARAM_VALUE, with type, unit, range",
@@ -325,12 +343,23 @@ TEST_CASE("dbc: every parameter is a multiplexed signal of SET_PARAM and PARAM_V
 
 TEST_CASE("dbc: value tables name the firmware's states, faults, errors and kinds", "[dbc]") {
   const Signal* state = msg(Command::status).find("state");
-  for (int i = 0; i <= 3; ++i) {
+  for (int i = 0; i <= static_cast<int>(firmware::axis::AxisState::enabling); ++i) {
     CHECK(state->values.at(i) == firmware::axis::to_string(static_cast<firmware::axis::AxisState>(i)));
+    CHECK(msg(Command::heartbeat).find("state")->values.at(i) == state->values.at(i));
   }
+  CHECK(state->values.size() == static_cast<std::size_t>(firmware::axis::AxisState::enabling) + 1);
   const Signal* fault = msg(Command::status).find("fault");
-  for (int i = 0; i <= 3; ++i) {
+  for (int i = 0; i <= static_cast<int>(firmware::axis::Fault::drive_state_lost); ++i) {
     CHECK(fault->values.at(i) == firmware::axis::to_string(static_cast<firmware::axis::Fault>(i)));
+  }
+  CHECK(fault->values.size() == static_cast<std::size_t>(firmware::axis::Fault::drive_state_lost) + 1);
+  const Signal* dstate = msg(Command::drive_status).find("drive_state");
+  for (int i = 0; i <= static_cast<int>(hal::DriveState::fault); ++i) {
+    CHECK(dstate->values.at(i) == hal::to_string(static_cast<hal::DriveState>(i)));
+  }
+  const Signal* dfault = msg(Command::drive_status).find("drive_fault");
+  for (int i = 0; i <= static_cast<int>(hal::DriveFault::state_lost); ++i) {
+    CHECK(dfault->values.at(i) == hal::to_string(static_cast<hal::DriveFault>(i)));
   }
   const Signal* err = msg(Command::error).find("error_code");
   for (int i = 0; i <= static_cast<int>(ErrorCode::remote_frame); ++i) {

@@ -12,6 +12,7 @@ const char* to_string(AxisState s) noexcept {
     case AxisState::enabled: return "enabled";
     case AxisState::fault: return "fault";
     case AxisState::identifying: return "identifying";
+    case AxisState::enabling: return "enabling";
   }
   return "unknown";
 }
@@ -22,8 +23,29 @@ const char* to_string(Fault f) noexcept {
     case Fault::feedback_invalid: return "feedback_invalid";
     case Fault::non_finite_output: return "non_finite_output";
     case Fault::host_timeout: return "host_timeout";
+    case Fault::drive_reported: return "drive_reported";
+    case Fault::drive_heartbeat_lost: return "drive_heartbeat_lost";
+    case Fault::drive_feedback_timeout: return "drive_feedback_timeout";
+    case Fault::drive_boot_failed: return "drive_boot_failed";
+    case Fault::drive_bus_off: return "drive_bus_off";
+    case Fault::drive_enable_timeout: return "drive_enable_timeout";
+    case Fault::drive_state_lost: return "drive_state_lost";
   }
   return "unknown";
+}
+
+Fault fault_of(hal::DriveFault f) noexcept {
+  switch (f) {
+    case hal::DriveFault::none: return Fault::none;
+    case hal::DriveFault::drive_reported: return Fault::drive_reported;
+    case hal::DriveFault::heartbeat_lost: return Fault::drive_heartbeat_lost;
+    case hal::DriveFault::feedback_timeout: return Fault::drive_feedback_timeout;
+    case hal::DriveFault::boot_failed: return Fault::drive_boot_failed;
+    case hal::DriveFault::bus_off: return Fault::drive_bus_off;
+    case hal::DriveFault::enable_timeout: return Fault::drive_enable_timeout;
+    case hal::DriveFault::state_lost: return Fault::drive_state_lost;
+  }
+  return Fault::drive_reported;  // an unknown drive fault is still a fault
 }
 
 template <typename N>
@@ -55,7 +77,11 @@ bool fits_number_type(const AxisParams& p) noexcept {
 }  // namespace
 
 template <typename N>
-ParamError BasicAxis<N>::configure(const AxisParams& p) noexcept {
+ParamError BasicAxis<N>::configure(const AxisParams& requested) noexcept {
+  // The certificate must hold for the delay the backend really adds (docs/cia402.md): never for less.
+  AxisParams p = requested;
+  const int backend_delay = drive_.transport_delay_ticks();
+  if (p.stability.delay_ticks < backend_delay) p.stability.delay_ticks = backend_delay;
   const ParamError e = validate(p);
   if (e != ParamError::ok) return e;
   if (!fits_number_type<N>(p)) return ParamError::fixed_range;
@@ -80,11 +106,11 @@ template <typename N>
 bool BasicAxis<N>::enable() noexcept {
   if (state_ == AxisState::fault) return false;
   stop_identification(IdentAbort::commanded);
-  if (state_ != AxisState::enabled) {
-    hold_on_next_tick_ = true;
-    compensator_.reset();
-  }
-  state_ = AxisState::enabled;
+  if (state_ == AxisState::enabled || state_ == AxisState::enabling) return true;
+  hold_on_next_tick_ = true;
+  compensator_.reset();
+  drive_.enable();
+  state_ = drive_.status().state == hal::DriveState::enabled ? AxisState::enabled : AxisState::enabling;
   return true;
 }
 
@@ -92,12 +118,17 @@ template <typename N>
 void BasicAxis<N>::disable() noexcept {
   stop_identification(IdentAbort::commanded);
   if (state_ != AxisState::fault) state_ = AxisState::disabled;
+  drive_.disable();
 }
 
 template <typename N>
 bool BasicAxis<N>::start_identification(const IdentificationConfig& cfg) noexcept {
   if (state_ == AxisState::fault) {
     identifier_.refuse(IdentAbort::axis_fault);
+    return false;
+  }
+  if (drive_.status().state != hal::DriveState::enabled) {
+    identifier_.refuse(IdentAbort::drive_not_enabled);  // enable the axis first: the drive's power stage must be on
     return false;
   }
   if (!identifier_.start(cfg, params_)) {
@@ -127,6 +158,7 @@ void BasicAxis<N>::clear_fault() noexcept {
   fault_ = Fault::none;
   state_ = AxisState::disabled;
   estimator_.reset();
+  drive_.reset_fault();
 }
 
 template <typename N>
@@ -150,12 +182,22 @@ void BasicAxis<N>::enter_fault(Fault f) noexcept {
   state_ = AxisState::fault;
   fault_ = f;
   drive_.command_torque(0.0F);
+  drive_.disable();  // power stage off; a drive-side fault has already taken the master's configured reaction
 }
 
 template <typename N>
 void BasicAxis<N>::tick() noexcept {
   const hal::Feedback fb = drive_.read_feedback();
+  const hal::DriveStatus ds = drive_.status();
   telemetry_.tick++;
+  if (state_ != AxisState::fault) telemetry_.drive = ds;
+  if (ds.state == hal::DriveState::fault && state_ != AxisState::fault) {
+    if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::axis_fault);
+    enter_fault(fault_of(ds.fault));
+    telemetry_.law = {};
+    if (fb.valid) telemetry_.position_counts = fb.position_counts;
+    return;
+  }
   if (!fb.valid) {
     if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::feedback_invalid);
     enter_fault(Fault::feedback_invalid);
@@ -176,6 +218,11 @@ void BasicAxis<N>::tick() noexcept {
   telemetry_.velocity_mps = N::to_float(velocity) * cpw_to_mps_;
   telemetry_.v_sign = v_sign;
 
+  if (state_ == AxisState::identifying && ds.state != hal::DriveState::enabled) {
+    stop_identification(IdentAbort::drive_not_enabled);
+    telemetry_.law = {};
+    return;
+  }
   if (state_ == AxisState::identifying) {
     // The identifier limits its command to min(its maximum, torque_limit) and checks it is finite.
     const float c = identifier_.step(fb.position_counts);
@@ -184,6 +231,13 @@ void BasicAxis<N>::tick() noexcept {
     telemetry_.law.u_c = c;
     if (!identifier_.running()) state_ = AxisState::disabled;  // done or aborted: c is 0
     drive_.command_torque(c);
+    return;
+  }
+  // Enabling: wait for the drive's enable sequence; then hold where the drive reports the axis (below).
+  if (state_ == AxisState::enabling && ds.state == hal::DriveState::enabled) state_ = AxisState::enabled;
+  if (state_ == AxisState::enabled && ds.state != hal::DriveState::enabled) {
+    enter_fault(Fault::drive_state_lost);  // the drive stopped applying commands without a fault of its own
+    telemetry_.law = {};
     return;
   }
   if (state_ != AxisState::enabled) {

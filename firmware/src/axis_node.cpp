@@ -108,18 +108,21 @@ void AxisNode::command(const Request& r, const hal::CanFrame& f) noexcept {
   const auto cmd = static_cast<std::uint8_t>(r.command);
   switch (r.command) {
     case Command::enable:
-      if (axis_.state() == axis::AxisState::enabled) break;  // already enabled: a running move goes on
+      // Already enabled (or enabling): a running move goes on.
+      if (axis_.state() == axis::AxisState::enabled || axis_.state() == axis::AxisState::enabling) break;
       if (!axis_.enable()) {
         reply_error(ErrorCode::in_fault, cmd);
         return;
       }
-      // Hold where the axis is: the profile starts there (the position of the last tick).
-      profile_.reset(axis_.telemetry().position_counts);
-      // Hold the very same count in the axis: its own "hold on the next tick" could be a count further on.
-      axis_.set_target_counts(profile_.setpoint_counts());
+      // The axis holds the position the drive reports at its first enabled tick (whenever the ENABLE arrives,
+      // before the first feedback too); the profile starts there (tick()).
+      enable_pending_ = true;
+      deferred_move_ = false;
       break;
     case Command::disable:
       axis_.disable();
+      enable_pending_ = false;
+      deferred_move_ = false;
       profile_.reset(axis_.telemetry().position_counts);
       break;
     case Command::clear_fault: axis_.clear_fault(); break;
@@ -129,7 +132,7 @@ void AxisNode::command(const Request& r, const hal::CanFrame& f) noexcept {
       timed_out_ = false;
       return;  // a stream: never answered
     case Command::move: {
-      if (axis_.state() != axis::AxisState::enabled) {
+      if (axis_.state() != axis::AxisState::enabled && axis_.state() != axis::AxisState::enabling) {
         reply_error(ErrorCode::not_enabled, cmd);
         return;
       }
@@ -140,7 +143,14 @@ void AxisNode::command(const Request& r, const hal::CanFrame& f) noexcept {
       }
       const float v = r.max_velocity_mps > 0.0F ? r.max_velocity_mps : n.profile_velocity_mps;
       const float a = r.max_acceleration_mps2 > 0.0F ? r.max_acceleration_mps2 : n.profile_acceleration_mps2;
-      profile_.move_to(r.target_counts, v, a);
+      if (enable_pending_) {  // planned from the hold position at the first enabled tick
+        deferred_move_ = true;
+        deferred_target_ = r.target_counts;
+        deferred_v_ = v;
+        deferred_a_ = a;
+      } else {
+        profile_.move_to(r.target_counts, v, a);
+      }
       move_pending_ = true;
       move_pending_info_ = {true, f.timestamp_ns, 0, axis_.telemetry().tick};
       break;
@@ -197,15 +207,27 @@ void AxisNode::fire_timeout() noexcept {
 void AxisNode::tick() noexcept {
   error_budget_ = kErrorRepliesPerTick;
   const bool enabled = axis_.state() == axis::AxisState::enabled;
-  if (enabled && profile_.active()) axis_.set_target_counts(profile_.step());
+  if (enabled && !enable_pending_ && profile_.active()) axis_.set_target_counts(profile_.step());
   axis_.tick();
   ticks_++;
+  if (enable_pending_ && axis_.state() == axis::AxisState::enabled) {
+    // The first enabled tick held the drive's position: the profile starts there.
+    enable_pending_ = false;
+    profile_.reset(axis_.telemetry().target_counts);
+    if (deferred_move_) profile_.move_to(deferred_target_, deferred_v_, deferred_a_);
+    deferred_move_ = false;
+  }
+  if (axis_.state() != axis::AxisState::enabling && axis_.state() != axis::AxisState::enabled) {
+    enable_pending_ = false;
+    deferred_move_ = false;
+  }
   if (move_pending_) {
     move_pending_ = false;
     move_applied_ = move_pending_info_;
     move_applied_.tick = axis_.telemetry().tick;
   }
-  if (axis_.state() != axis::AxisState::enabled) profile_.reset(axis_.telemetry().position_counts);
+  if (axis_.state() != axis::AxisState::enabled && !deferred_move_) profile_.reset(axis_.telemetry().position_counts);
+  send_drive_status_if_changed();
 
   if (heartbeat_seen_ && timeout_ticks_ > 0 && !timed_out_) {
     if (++ticks_since_heartbeat_ >= timeout_ticks_ && axis_.state() == axis::AxisState::enabled) fire_timeout();
@@ -219,7 +241,24 @@ void AxisNode::tick() noexcept {
 void AxisNode::send_status() noexcept {
   send(protocol::encode_status(node_, status()));
   send(protocol::encode_motion(node_, motion()));
+  if (axis_.state() == axis::AxisState::fault) {  // the drive's detail repeated while faulted
+    drive_sent_ = axis_.telemetry().drive;
+    drive_sent_valid_ = true;
+    send(protocol::encode_drive_status(node_, drive_sent_));
+  }
   suppressed_since_status_ = false;
+}
+
+void AxisNode::send_drive_status_if_changed() noexcept {
+  const hal::DriveStatus& d = axis_.telemetry().drive;
+  if (drive_sent_valid_ && d.state == drive_sent_.state && d.fault == drive_sent_.fault &&
+      d.error_code == drive_sent_.error_code && d.object == drive_sent_.object &&
+      d.abort_code == drive_sent_.abort_code) {
+    return;
+  }
+  drive_sent_ = d;
+  drive_sent_valid_ = true;
+  send(protocol::encode_drive_status(node_, d));
 }
 
 protocol::Status AxisNode::status() const noexcept {

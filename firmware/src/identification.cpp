@@ -91,6 +91,7 @@ const char* to_string(IdentAbort a) noexcept {
     case IdentAbort::timeout: return "timeout";
     case IdentAbort::fit_failed: return "fit_failed";
     case IdentAbort::axis_fault: return "axis_fault";
+    case IdentAbort::drive_not_enabled: return "drive_not_enabled";
   }
   return "unknown";
 }

@@ -44,7 +44,7 @@ hal::CanFrame frame(std::uint8_t node, Command c, std::uint8_t len) noexcept {
 }
 
 bool is_host_command(std::uint8_t c) noexcept { return c >= 0x01 && c <= 0x07; }
-bool is_axis_frame(std::uint8_t c) noexcept { return c >= 0x10 && c <= 0x15; }
+bool is_axis_frame(std::uint8_t c) noexcept { return c >= 0x10 && c <= 0x16; }
 
 std::uint8_t expected_length(Command c) noexcept {
   switch (c) {
@@ -192,6 +192,19 @@ hal::CanFrame encode_ack(std::uint8_t node, std::uint8_t command) noexcept {
   return f;
 }
 
+hal::CanFrame encode_drive_status(std::uint8_t node, const hal::DriveStatus& d) noexcept {
+  hal::CanFrame f = frame(node, Command::drive_status, 8);
+  f.data[0] = static_cast<std::uint8_t>((static_cast<unsigned>(d.state) & 0x0FU) |
+                                        (static_cast<unsigned>(d.fault) & 0x0FU) << 4);
+  const bool boot = d.fault == hal::DriveFault::boot_failed;
+  const std::uint32_t code = boot ? (d.object >> 8) & 0xFFFFU : d.error_code;
+  f.data[1] = static_cast<std::uint8_t>(code);
+  f.data[2] = static_cast<std::uint8_t>(code >> 8);
+  f.data[3] = boot ? static_cast<std::uint8_t>(d.object) : 0;
+  put_u32(f, 4, boot ? d.abort_code : 0U);
+  return f;
+}
+
 hal::CanFrame encode_simple(std::uint8_t node, Command c) noexcept { return frame(node, c, 0); }
 
 hal::CanFrame encode_move(std::uint8_t node, std::int32_t target_counts, float max_velocity_mps,
@@ -273,6 +286,20 @@ Reply decode_reply(const hal::CanFrame& f) noexcept {
       r.kind = Reply::Kind::ack;
       r.ack_command = f.data[0];
       return r;
+    case Command::drive_status: {
+      if (f.len != 8) return r;
+      r.kind = Reply::Kind::drive_status;
+      r.drive.state = static_cast<hal::DriveState>(f.data[0] & 0x0FU);
+      r.drive.fault = static_cast<hal::DriveFault>(f.data[0] >> 4);
+      const auto code = static_cast<std::uint16_t>(f.data[1] | f.data[2] << 8);
+      if (r.drive.fault == hal::DriveFault::boot_failed) {
+        r.drive.object = static_cast<std::uint32_t>(code) << 8 | f.data[3];
+        r.drive.abort_code = u32(f, 4);
+      } else {
+        r.drive.error_code = code;
+      }
+      return r;
+    }
     default: return r;
   }
 }

@@ -15,15 +15,27 @@
 namespace firmware::axis {
 
 // identifying: the friction identification drives the axis (start_identification); it ends in disabled (done or
-// aborted) or, on a fault, in fault.
-enum class AxisState : std::uint8_t { disabled = 0, enabled = 1, fault = 2, identifying = 3 };
+// aborted) or, on a fault, in fault. enabling: enable() was accepted and the drive's enable sequence is under way
+// (a CiA 402 drive takes several frames); the axis commands 0 and becomes enabled, holding the position the drive
+// then reports, at the first tick that sees the drive enabled.
+enum class AxisState : std::uint8_t { disabled = 0, enabled = 1, fault = 2, identifying = 3, enabling = 4 };
 
 enum class Fault : std::uint8_t {
   none = 0,
   feedback_invalid = 1,   // the drive reported no valid sample
   non_finite_output = 2,  // the law produced NaN/inf (cannot happen with validated parameters; checked anyway)
   host_timeout = 3,       // raised by the node: the host heartbeat stopped and the timeout action is "fault"
+  // The drive reported a fault (hal::DriveFault, in the same order; Telemetry::drive keeps its code and detail):
+  drive_reported = 4,          // the drive's own fault (CiA 402 statusword bit 3 or an EMCY): error_code
+  drive_heartbeat_lost = 5,    // the drive's heartbeat stopped
+  drive_feedback_timeout = 6,  // the drive's feedback (TPDO) did not arrive within its window
+  drive_boot_failed = 7,       // the drive refused its configuration: object and SDO abort code
+  drive_bus_off = 8,           // the drive's CAN controller is bus-off
+  drive_enable_timeout = 9,    // the drive did not reach "enabled" in time
+  drive_state_lost = 10,       // the drive left operation on its own while the axis was enabled
 };
+// The axis fault for a drive fault (none for DriveFault::none).
+Fault fault_of(hal::DriveFault f) noexcept;
 
 const char* to_string(AxisState s) noexcept;
 const char* to_string(Fault f) noexcept;
@@ -36,6 +48,7 @@ struct Telemetry {
   float velocity_mps = 0.0F;
   int v_sign = 0;
   LawOutput<float> law{};
+  hal::DriveStatus drive{};  // the drive's status at this tick (kept as it was when a drive fault was latched)
 };
 
 // N: the number policy of the control path (control/numeric.hpp). `Axis` is the build's default.
@@ -46,14 +59,17 @@ class BasicAxis {
   explicit BasicAxis(hal::Drive& drive) noexcept;
 
   // Validates and applies a parameter set; on error nothing changes. Applying one aborts a running identification.
+  // The stability certificate is computed for at least the drive's transport delay: params().stability.delay_ticks
+  // is max(p.stability.delay_ticks, drive.transport_delay_ticks()).
   ParamError configure(const AxisParams& p) noexcept;
   [[nodiscard]] const AxisParams& params() const noexcept { return params_; }
 
-  // Closed loop from the next tick, holding the current position. Refused (false) while faulted. enable() and
-  // disable() abort a running identification.
+  // Starts the drive's enable sequence; the closed loop begins at the first tick that sees the drive enabled (state
+  // enabling until then; at once when the drive is already enabled), holding the position the drive reports there.
+  // Refused (false) while faulted. enable() and disable() abort a running identification.
   bool enable() noexcept;
   void disable() noexcept;
-  // Fault -> disabled.
+  // Fault -> disabled; asks the drive to reset its fault (a drive that stays faulted faults the axis again).
   void clear_fault() noexcept;
   // A fault found outside the axis (the node's setpoint timeout): commands 0 at once, latched like any fault.
   void raise_fault(Fault f) noexcept;

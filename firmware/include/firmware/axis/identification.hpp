@@ -78,18 +78,19 @@ enum class IdentPhase : std::uint8_t {
 
 enum class IdentAbort : std::uint8_t {
   none = 0,
-  commanded = 1,         // abort_identification(), disable() or enable()
-  reconfigured = 2,      // the axis parameters changed
-  invalid_config = 3,    // an IdentificationConfig field out of range (or the axis gains give no velocity loop)
-  window_too_small = 4,  // the planned segments do not fit the travel window
-  left_window = 5,       // the position came within brake_margin_m of the window's edge
-  feedback_invalid = 6,  // the drive reported no valid sample (the axis faults)
-  non_finite = 7,        // a computed command or result was NaN/inf
-  no_breakaway = 8,      // the ramp reached the command limit without motion
-  command_limit = 9,     // the velocity loop saturated while averaging
-  timeout = 10,          // no rest, or a segment overran its planned duration by phase_timeout_s
-  fit_failed = 11,       // the fit gave no usable line (non-positive fc)
-  axis_fault = 12,       // start refused: the axis is faulted
+  commanded = 1,           // abort_identification(), disable() or enable()
+  reconfigured = 2,        // the axis parameters changed
+  invalid_config = 3,      // an IdentificationConfig field out of range (or the axis gains give no velocity loop)
+  window_too_small = 4,    // the planned segments do not fit the travel window
+  left_window = 5,         // the position came within brake_margin_m of the window's edge
+  feedback_invalid = 6,    // the drive reported no valid sample (the axis faults)
+  non_finite = 7,          // a computed command or result was NaN/inf
+  no_breakaway = 8,        // the ramp reached the command limit without motion
+  command_limit = 9,       // the velocity loop saturated while averaging
+  timeout = 10,            // no rest, or a segment overran its planned duration by phase_timeout_s
+  fit_failed = 11,         // the fit gave no usable line (non-positive fc)
+  axis_fault = 12,         // start refused: the axis is faulted (or, while running, the drive faulted)
+  drive_not_enabled = 13,  // the drive's power stage is not on (enable the axis first), or it went off
 };
 
 const char* to_string(IdentStatus s) noexcept;

@@ -76,6 +76,7 @@ class AxisNode {
   void send(const hal::CanFrame& f) noexcept;
   void apply_node_settings() noexcept;
   void fire_timeout() noexcept;
+  void send_drive_status_if_changed() noexcept;
 
   axis::Axis& axis_;
   hal::CanBus& bus_;
@@ -94,6 +95,15 @@ class AxisNode {
   bool suppressed_since_status_ = false;
   int error_budget_ = kErrorRepliesPerTick;
   std::uint8_t heartbeat_counter_ = 0;
+  // ENABLE accepted, the axis not yet enabled (the drive's enable sequence): the profile starts where the axis holds
+  // at its first enabled tick, then carries out a MOVE received meanwhile.
+  bool enable_pending_ = false;
+  bool deferred_move_ = false;
+  std::int32_t deferred_target_ = 0;
+  float deferred_v_ = 0.0F;
+  float deferred_a_ = 0.0F;
+  hal::DriveStatus drive_sent_{};  // the last DRIVE_STATUS sent
+  bool drive_sent_valid_ = false;
   bool move_pending_ = false;
   MoveApplied move_pending_info_{};
   MoveApplied move_applied_{};

@@ -7,6 +7,7 @@
 
 #include "firmware/protocol/parameters.hpp"
 #include "hal/can.hpp"
+#include "hal/drive.hpp"
 
 namespace firmware::protocol {
 
@@ -29,6 +30,7 @@ enum class Command : std::uint8_t {
   error = 0x13,           // axis -> host, DLC 4: reply to a refused or malformed frame
   heartbeat = 0x14,       // axis -> host, DLC 2, every 100 ticks
   ack = 0x15,             // axis -> host, DLC 1: reply to an accepted enable, disable, clear_fault or move
+  drive_status = 0x16,    // axis -> host, DLC 8: the drive's state and fault, on change and with status while faulted
 };
 // Broadcast (node 0) command: advance a lock-step axisd by n ticks (DLC 0: 1 tick; DLC 2: uint16 n >= 1).
 inline constexpr std::uint8_t kSyncCommand = 0x01;
@@ -121,6 +123,10 @@ hal::CanFrame encode_error(std::uint8_t node, ErrorCode code, std::uint8_t comma
                            std::uint8_t detail) noexcept;
 hal::CanFrame encode_heartbeat(std::uint8_t node, std::uint8_t state, std::uint8_t counter) noexcept;
 hal::CanFrame encode_ack(std::uint8_t node, std::uint8_t command) noexcept;
+// DRIVE_STATUS: byte 0 hal::DriveState (low nibble) and hal::DriveFault (high nibble); bytes 1-2 `code`: the drive's
+// error code (drive_reported) or the failing object's index (boot_failed); byte 3 the object's subindex; bytes 4-7 the
+// SDO abort code (boot_failed). Fields that do not apply are 0.
+hal::CanFrame encode_drive_status(std::uint8_t node, const hal::DriveStatus& d) noexcept;
 
 // The host side (axisctl, tests): requests and the decoding of replies.
 hal::CanFrame encode_simple(std::uint8_t node, Command c) noexcept;  // enable, disable, clear_fault, heartbeat
@@ -132,7 +138,7 @@ hal::CanFrame encode_sync(std::uint16_t ticks) noexcept;
 
 // An axis -> host frame, decoded (kind says which member is meaningful).
 struct Reply {
-  enum class Kind : std::uint8_t { none, status, motion, param_value, error, heartbeat, ack };
+  enum class Kind : std::uint8_t { none, status, motion, param_value, error, heartbeat, ack, drive_status };
   Kind kind = Kind::none;
   std::uint8_t node = 0;
   Status status{};
@@ -147,6 +153,7 @@ struct Reply {
   std::uint8_t heartbeat_state = 0;
   std::uint8_t heartbeat_counter = 0;
   std::uint8_t ack_command = 0;
+  hal::DriveStatus drive{};
 };
 // Kind::none for a frame that is not a well-formed axis -> host frame.
 Reply decode_reply(const hal::CanFrame& frame) noexcept;
