@@ -4,6 +4,7 @@ add_library(axis_firmware STATIC
   src/axis_node.cpp
   src/identification.cpp
   src/params.cpp
+  src/shipped.cpp
   src/protocol/parameters.cpp
   src/protocol/protocol.cpp
   src/stability.cpp
