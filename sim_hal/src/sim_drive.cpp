@@ -12,6 +12,9 @@ std::int32_t encoder_counts(double x_m, double metres_per_count) noexcept {
   return static_cast<std::int32_t>(c);
 }
 
+SimDrive::SimDrive(Plant& plant, const SimDriveParams& params) noexcept
+    : plant_(plant), params_(params), delay_(std::clamp(params.delay_ticks, 0, SimDriveParams::kMaxDelayTicks)) {}
+
 hal::Feedback SimDrive::read_feedback() noexcept {
   hal::Feedback fb;
   const PlantState& s = plant_.state();
@@ -26,6 +29,19 @@ void SimDrive::command_torque(float command) noexcept {
   // A real drive treats a non-finite command as zero (and the firmware never sends one).
   const double c = std::isfinite(command) ? static_cast<double>(command) : 0.0;
   command_ = std::clamp(c, -params_.torque_limit, params_.torque_limit);
+}
+
+void SimDrive::advance(double dt_s) {
+  if (delay_ == 0) {
+    applied_ = command_;
+  } else {
+    // The oldest entry was given delay_ periods ago; the latest command takes its slot and becomes the newest.
+    const auto h = static_cast<std::size_t>(head_);
+    applied_ = ring_[h];
+    ring_[h] = command_;
+    head_ = head_ + 1 == delay_ ? 0 : head_ + 1;
+  }
+  plant_.advance(applied_, dt_s);
 }
 
 }  // namespace sim_hal

@@ -31,6 +31,7 @@ IdentifyRun run_identification(const SimConfig& cfg, const IdentificationConfig&
   dp.metres_per_count = ideal ? cfg.ideal_resolution_m : cfg.encoder_resolution_m;
   dp.torque_limit = cfg.torque_limit;
   dp.report_velocity = ideal;
+  dp.delay_ticks = cfg.drive_delay_ticks;
   sim_hal::SimDrive drive(plant, dp);
   firmware::axis::Axis axis(drive);
   if (axis.configure(to_axis_params(cfg)) != firmware::axis::ParamError::ok) {

@@ -115,11 +115,15 @@ const std::vector<Param>& table() {
       num("encoder-resolution", "m/count", "encoder resolution (also the count of the metrics)",
           {&SimConfig::encoder_resolution_m}),
       num("torque-limit", "N", "clamp on |u_c| (drive and firmware)", {&SimConfig::torque_limit}),
+      integer("drive-delay-ticks", "ticks",
+              "simulated drive's transport delay d, 0..8: the command of tick k acts from tick k+d (0 in process, "
+              "1 a CiA 402 drive in cyclic synchronous torque mode over CAN); the certificate assumes at least d",
+              &SimConfig::drive_delay_ticks),
       // Controller.
       num("control-rate", "Hz", "rate of the firmware tick", {&SimConfig::control_rate_hz}),
       integer("stability-check", "0|1", "1: the firmware refuses gains its stability certificate fails",
               &SimConfig::stability_check),
-      integer("delay-ticks", "ticks", "loop delay the certificate assumes (0 in process, 1 over CAN)",
+      integer("delay-ticks", "ticks", "loop delay the certificate assumes at least (0 in process, 1 over CAN)",
               &SimConfig::delay_ticks),
       num("min-k2", "1", "smallest certified sector [1, k2] the firmware accepts", {&SimConfig::min_k2}),
       word("numeric", "", "the firmware's number type: float | fixed (Q15.16 forces, Q7.24 gains)",

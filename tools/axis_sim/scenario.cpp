@@ -22,6 +22,7 @@ Metrics run_with(const SimConfig& cfg, Series* series) {
   dp.metres_per_count = ideal ? cfg.ideal_resolution_m : cfg.encoder_resolution_m;
   dp.torque_limit = cfg.torque_limit;
   dp.report_velocity = ideal;
+  dp.delay_ticks = cfg.drive_delay_ticks;
   sim_hal::SimDrive drive(plant, dp);
 
   firmware::axis::BasicAxis<Numeric> axis(drive);

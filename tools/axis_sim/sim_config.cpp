@@ -1,8 +1,10 @@
 #include "sim_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "firmware/stability/stability.hpp"
+#include "sim_hal/sim_drive.hpp"
 
 namespace axis_sim {
 namespace {
@@ -29,6 +31,9 @@ std::string check(const SimConfig& c) {
   if (c.numeric != "float" && c.numeric != "fixed") return "numeric must be float or fixed";
   if (!finite_in(c.encoder_resolution_m, 1e-9, 1e-3)) return "encoder-resolution must be in [1e-9, 1e-3] m";
   if (!finite_in(c.torque_limit, 1e-6, 1e6)) return "torque-limit must be in (0, 1e6] N";
+  if (c.drive_delay_ticks < 0 || c.drive_delay_ticks > sim_hal::SimDriveParams::kMaxDelayTicks) {
+    return "drive-delay-ticks must be in [0, " + std::to_string(sim_hal::SimDriveParams::kMaxDelayTicks) + "] ticks";
+  }
   if (!finite_in(c.control_rate_hz, 10.0, 1e6)) return "control-rate must be in [10, 1e6] Hz";
   if (!finite_in(p.max_step_s, 1e-9, 1e-3)) return "sim-step must be in [1e-9, 1e-3] s";
   if (c.compensator != "none" && c.compensator != "exact" && c.compensator != "conventional" &&
@@ -83,10 +88,11 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   a.velocity.zero_band_counts = c.velocity_zero_band_counts;
   a.u_zero_band = static_cast<float>(c.u_zero_band);
   a.torque_limit = static_cast<float>(c.torque_limit);
-  // The stability certificate is computed for the simulated plant (SimDrive has no transport delay: d = 0 by default).
+  // The stability certificate is computed for the simulated plant, and for at least the simulated drive's transport
+  // delay (--drive-delay-ticks; 0 by default), as Axis::configure does with hal::Drive::transport_delay_ticks().
   a.plant = {static_cast<float>(c.plant.J_kg), static_cast<float>(c.plant.B_Nspm), static_cast<float>(c.plant.Kt)};
   a.stability.check = c.stability_check != 0;
-  a.stability.delay_ticks = c.delay_ticks;
+  a.stability.delay_ticks = std::max(c.delay_ticks, c.drive_delay_ticks);
   a.stability.min_k2 = static_cast<float>(c.min_k2);
   return a;
 }

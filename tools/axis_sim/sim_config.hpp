@@ -18,6 +18,9 @@ struct SimConfig {
   double encoder_resolution_m = 1e-6;  // m per count; also the "count" of the metrics in both sensor modes
   double ideal_resolution_m = 1e-9;    // the ideal sensor's position quantum (far below the encoder's)
   double torque_limit = 100.0;         // N (command units with Kt = 1): drive and firmware clamp
+  // The drive's transport delay d in ticks (sim_hal::SimDriveParams::delay_ticks): the command of tick k acts over
+  // [t_{k+d}, t_{k+d+1}). 0 in process; 1 models a CiA 402 drive in cyclic synchronous torque mode over CAN.
+  int drive_delay_ticks = 0;
   // Controller.
   double control_rate_hz = 1000.0;
   std::string numeric = "float";
@@ -54,6 +57,7 @@ struct SimConfig {
 std::string check(const SimConfig& c);
 
 // The firmware's parameter set for this configuration (compensator "exact" maps to none: the plant cancels friction).
+// The certificate's delay is max(delay_ticks, drive_delay_ticks): it is computed for at least the drive's delay.
 firmware::axis::AxisParams to_axis_params(const SimConfig& c);
 
 }  // namespace axis_sim

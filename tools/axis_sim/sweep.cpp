@@ -11,10 +11,12 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "options.hpp"
 #include "python_script.hpp"
+#include "sim_hal/sim_drive.hpp"
 #include "sweep_report.hpp"
 
 #ifndef AXIS_SOURCE_DIR
@@ -39,15 +41,20 @@ void print_help() {
       "                  the same, or both scaled by 0.9, or by 1.1, clipped to [1-X, 1+X] times nominal; variants\n"
       "                  with fs- <= fc- or equal to another variant after clipping dropped (default: 64 sets)\n"
       "  Stribeck        1e-3 and 1e-2 m/s\n"
+      "  drive delay     every compensator at --drive-delay-ticks (0: in process), and the shipped compensator\n"
+      "                  (proposed-sampled) also at --shipped-delay-ticks (1: a CiA 402 drive over CAN, whose\n"
+      "                  command computed from the feedback of tick n acts from tick n+1)\n"
       "  each run        --duration (2 s), at --control-rate (1 kHz) with the --encoder-resolution (1 um) encoder\n"
-      "Exact compensation does not depend on the friction: it runs once per step and stands for every grid point.\n"
+      "Exact compensation does not depend on the friction: it runs once per step and delay and stands for every grid\n"
+      "point at that delay.\n"
       "\n"
       "verdicts, per compensator:\n"
       "  pass            |final error| <= 1 encoder count and no limit cycle (>= 4 velocity reversals with >= 2\n"
       "                  counts peak to peak) over the last 0.5 s\n"
       "  worst |e|, os   largest |final error| and overshoot, in counts in the table\n"
       "  t/te            settling time to +-1 count (the last time the error left the band) over exact\n"
-      "                  compensation's on the same step. A run that does not settle counts as infinite: the worst\n"
+      "                  compensation's on the same step at the same delay. A run that does not settle counts as\n"
+      "                  infinite: the worst\n"
       "                  ratio is then inf (JSON null) and 'unsettled' counts such runs; the median is over all\n"
       "                  cases with unsettled ones sorted as +inf (inf if the middle falls on them; the mean of\n"
       "                  the middle two for an even count)\n"
@@ -63,25 +70,35 @@ void print_help() {
       "  --stribeck LIST       comma-separated Stribeck velocities, m/s [default 1e-3,1e-2]\n"
       "  --compensators LIST   comma-separated [default exact,conventional,kubo,proposed,proposed-sampled]\n"
       "  --duration S          simulated time per run [default 2]\n"
+      "  --drive-delay-ticks LIST   comma-separated transport delays of the simulated drive, ticks, 0..8, for\n"
+      "                        every compensator [default 0, or drive-delay-ticks of --params]\n"
+      "  --shipped-delay-ticks LIST  comma-separated further delays, ticks, at which proposed-sampled also runs;\n"
+      "                        'none' for none [default 1]\n"
       "  --threads N           worker threads [default: hardware concurrency, %u here]\n"
       "  --csv FILE            write every case: compensator, step_m, fs_pos, fs_neg, fc_pos, fc_neg,\n"
       "                        stribeck_velocity, eq5_eq6_hold, pass, overshoot_m, final_error_m, peak_to_peak_m,\n"
       "                        velocity_reversals, limit_cycle, settling_time_1count_s (empty: never), settling_ratio\n"
-      "                        (inf: unsettled); flags as 0/1\n"
-      "  --plot FILE.png       pass fraction over the fs+-fc+ plane, one panel per compensator, by\n"
-      "                        tools/plot/sweep_plot.py from the --csv file (or a temporary FILE.png.tmp.csv);\n"
+      "                        (inf: unsettled), drive_delay_ticks; flags as 0/1\n"
+      "  --plot FILE.png       pass fraction over the fs+-fc+ plane, one panel per compensator and delay (named\n"
+      "                        'NAME d=D' beyond the first delay), by tools/plot/sweep_plot.py from a temporary\n"
+      "                        FILE.png.tmp.csv;\n"
       "                        needs python3-matplotlib (/usr/bin/python3, or $AXIS_PYTHON)\n"
       "  --json                print one JSON object instead of the table:\n"
       "                        {runs, cases, duration_s, wall_time_s, threads, grid: {...}, compensators: [{name,\n"
       "                        cases, pass_fraction, worst_final_error_m, worst_overshoot_m, median_settling_ratio,\n"
-      "                        worst_settling_ratio (null: inf), unsettled, violating_eq5_eq6: {same}, all: {same}}]}\n"
-      "                        where runs counts the simulations (exact once per step)\n"
+      "                        worst_settling_ratio (null: inf), unsettled, drive_delay_ticks, violating_eq5_eq6:\n"
+      "                        {same}, all: {same}}] at the first --drive-delay-ticks, by_delay: [the same for every\n"
+      "                        compensator and delay], certificates: [{delay_ticks, verdict, eq7, sampled_stable, k2,\n"
+      "                        k2_hz, k_limit, k_limit_hz (null: inf), min_k2}] per delay}\n"
+      "                        where runs counts the simulations (exact once per step and delay)\n"
       "  --params FILE         parameter file as for axis-sim run\n"
       "Every parameter of axis-sim run (axis-sim --help) sets the base configuration, e.g. --fo, --fu, --f-hat,\n"
       "--breakaway-ramp, --target-band, --sensor; the grid sets the compensator, the step and the real friction, so\n"
       "--step, --compensator, --stribeck-velocity, --fs-neg, --fc-neg are refused as flags (and overridden if they "
       "come\n"
-      "from a parameter file), and --fs, --fc (or --fs-pos, --fc-pos) set the nominal friction of the grid.\n"
+      "from a parameter file), and --fs, --fc (or --fs-pos, --fc-pos) set the nominal friction of the grid. Each "
+      "case's\n"
+      "certificate assumes at least its drive delay; the table prints the certificate at every delay of the grid.\n"
       "\n"
       "Progress goes to stderr when it is a terminal. Exit status: 0 success, 2 bad usage or parameters, 1 a run or\n"
       "output failed.\n",
@@ -111,8 +128,26 @@ std::string parse_numbers(const std::string& flag, const std::string& v, std::ve
   return {};
 }
 
+std::string parse_delays(const std::string& flag, const std::string& v, std::vector<int>& out) {
+  out.clear();
+  if (v == "none") return {};
+  for (const auto& item : split(v)) {
+    int d = 0;
+    const auto r = std::from_chars(item.data(), item.data() + item.size(), d);
+    if (r.ec != std::errc{} || r.ptr != item.data() + item.size() || d < 0 ||
+        d > sim_hal::SimDriveParams::kMaxDelayTicks) {
+      return flag + ": not a delay in [0, " + std::to_string(sim_hal::SimDriveParams::kMaxDelayTicks) + "] ticks: '" +
+             item + "'";
+    }
+    if (std::find(out.begin(), out.end(), d) != out.end()) return flag + ": " + item + " twice";
+    out.push_back(d);
+  }
+  return {};
+}
+
 struct SweepOptions {
   GridSpec grid;
+  bool delays_given = false;
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   Options o;
 };
@@ -142,6 +177,12 @@ std::string set_sweep_option(const std::string& name, const std::string& v, Swee
         if (g.compensators[i] == g.compensators[j]) return "--compensators: '" + g.compensators[i] + "' twice";
       }
     }
+  } else if (name == "drive-delay-ticks") {
+    if (auto err = parse_delays("--drive-delay-ticks", v, g.drive_delays); !err.empty()) return err;
+    if (g.drive_delays.empty()) return "--drive-delay-ticks: at least one delay";
+    so.delays_given = true;
+  } else if (name == "shipped-delay-ticks") {
+    if (auto err = parse_delays("--shipped-delay-ticks", v, g.shipped_delays); !err.empty()) return err;
   } else if (name == "threads") {
     int n = 0;
     const auto r = std::from_chars(v.data(), v.data() + v.size(), n);
@@ -155,7 +196,8 @@ std::string set_sweep_option(const std::string& name, const std::string& v, Swee
 
 // The sweep's own flags are taken here; everything else goes to parse_options.
 std::string parse(int argc, char** argv, SweepOptions& so) {
-  static const char* own[] = {"friction-spread", "steps", "stribeck", "compensators", "threads"};
+  static const char* own[] = {"friction-spread",     "steps",  "stribeck", "compensators", "drive-delay-ticks",
+                              "shipped-delay-ticks", "threads"};
   static const char* grid_set[] = {"step", "compensator", "stribeck-velocity", "fs-neg", "fc-neg"};
   std::vector<std::string> rest;
   for (int i = 2; i < argc; ++i) {
@@ -186,6 +228,7 @@ std::string parse(int argc, char** argv, SweepOptions& so) {
   for (auto& s : rest) rargv.push_back(s.data());
   if (auto err = parse_options(static_cast<int>(rargv.size()), rargv.data(), 0, so.o); !err.empty()) return err;
   if (auto err = check(so.o.cfg); !err.empty()) return err;
+  if (!so.delays_given) so.grid.drive_delays = {so.o.cfg.drive_delay_ticks};
   so.grid.fs_nominal_N = so.o.cfg.plant.friction.fs_pos_N;
   so.grid.fc_nominal_N = so.o.cfg.plant.friction.fc_pos_N;
   if (so.grid.steps_m.empty()) so.grid.steps_m = default_steps_m();
@@ -195,17 +238,21 @@ std::string parse(int argc, char** argv, SweepOptions& so) {
 
 std::string describe(const SweepCase& c) {
   char b[200];
-  std::snprintf(b, sizeof b, "%s, step %g m, fs %g/%g N, fc %g/%g N, Stribeck %g m/s", c.compensator.c_str(), c.step_m,
-                c.friction.fs_pos_N, c.friction.fs_neg_N, c.friction.fc_pos_N, c.friction.fc_neg_N, c.stribeck_mps);
+  std::snprintf(b, sizeof b, "%s, step %g m, fs %g/%g N, fc %g/%g N, Stribeck %g m/s, drive delay %d",
+                c.compensator.c_str(), c.step_m, c.friction.fs_pos_N, c.friction.fs_neg_N, c.friction.fc_pos_N,
+                c.friction.fc_neg_N, c.stribeck_mps, c.drive_delay_ticks);
   return b;
 }
 
 int plot(const std::string& csv, const std::string& png, const SweepResult& r) {
-  char title[200];
+  std::string delays;
+  for (int d : r.grid.drive_delays) delays += (delays.empty() ? "" : ",") + std::to_string(d);
+  char title[300];
   std::snprintf(title, sizeof title,
-                "axis-sim sweep: %zu steps, fs = %g N and fc = %g N +-%g %%, %zu Stribeck velocities, %g Hz",
+                "axis-sim sweep: %zu steps, fs = %g N and fc = %g N +-%g %%, %zu Stribeck velocities, %g Hz, "
+                "drive delay %s tick(s)",
                 r.grid.steps_m.size(), r.grid.fs_nominal_N, r.grid.fc_nominal_N, r.grid.friction_spread * 100.0,
-                r.grid.stribeck_mps.size(), r.base.control_rate_hz);
+                r.grid.stribeck_mps.size(), r.base.control_rate_hz, delays.c_str());
   return tools_common::run_python_script(
       "axis-sim sweep", tools_common::script_path("AXIS_SWEEP_PLOT_SCRIPT", "tools/plot/sweep_plot.py"),
       {"--csv", csv, "--out", png, "--title", title, "--fs-nominal", std::to_string(r.grid.fs_nominal_N),
@@ -220,6 +267,7 @@ int sweep_main(int argc, char** argv) {
     return 0;
   }
   SweepOptions so;
+  so.grid.shipped_delays = {1};  // the CAN path's delay (docs/compensation.md, "Over CAN: one tick of delay")
   if (auto err = parse(argc, argv, so); !err.empty()) {
     std::fprintf(stderr, "axis-sim sweep: %s\n", err.c_str());
     return 2;
@@ -252,17 +300,20 @@ int sweep_main(int argc, char** argv) {
   r.summary = summarize(r.grid.compensators, r.cases, r.outcomes);
 
   const std::string& png = so.o.plot_dir;
-  const std::string csv = !so.o.csv_dir.empty() ? so.o.csv_dir : (png.empty() ? std::string() : png + ".tmp.csv");
-  if (!csv.empty()) {
-    if (auto err = write_sweep_csv(csv, r); !err.empty()) {
+  const std::string& csv = so.o.csv_dir;
+  // The plot reads its own copy, with the delay in the compensator's name, so that each delay gets its panel.
+  const std::string plot_csv = png.empty() ? std::string() : png + ".tmp.csv";
+  for (const auto& [path, labelled] : {std::pair{csv, false}, std::pair{plot_csv, true}}) {
+    if (path.empty()) continue;
+    if (auto err = write_sweep_csv(path, r, labelled); !err.empty()) {
       std::fprintf(stderr, "axis-sim sweep: %s\n", err.c_str());
       return 1;
     }
   }
   std::fputs(so.o.json ? sweep_json(r).c_str() : sweep_table(r).c_str(), stdout);
   if (!png.empty()) {
-    const int rc = plot(csv, png, r);
-    if (so.o.csv_dir.empty()) std::remove(csv.c_str());
+    const int rc = plot(plot_csv, png, r);
+    std::remove(plot_csv.c_str());
     if (rc != 0) return rc;
     if (!so.o.json) std::printf("plot: %s\n", png.c_str());
   }

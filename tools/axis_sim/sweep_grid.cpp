@@ -44,15 +44,37 @@ bool eq5_eq6_hold(const SimConfig& d, const FrictionSet& f) {
   return d.fo_pos >= f.fs_pos_N && d.fo_neg >= f.fs_neg_N && d.fu_pos <= f.fc_pos_N && d.fu_neg <= f.fc_neg_N;
 }
 
+std::vector<int> compensator_delays(const GridSpec& g, const std::string& compensator) {
+  std::vector<int> d;
+  auto add = [&d](int x) {
+    if (std::find(d.begin(), d.end(), x) == d.end()) d.push_back(x);
+  };
+  for (int x : g.drive_delays) add(x);
+  if (compensator == kShippedCompensator) {
+    for (int x : g.shipped_delays) add(x);
+  }
+  return d;
+}
+
+std::vector<int> all_delays(const GridSpec& g) {
+  std::vector<int> d = g.drive_delays;
+  for (int x : compensator_delays(g, kShippedCompensator)) {
+    if (std::find(d.begin(), d.end(), x) == d.end()) d.push_back(x);
+  }
+  return d;
+}
+
 std::vector<SweepCase> build_cases(const GridSpec& g, const SimConfig& base) {
   const std::vector<double> steps = g.steps_m.empty() ? default_steps_m() : g.steps_m;
   const std::vector<FrictionSet> sets = friction_sets(g);
   std::vector<SweepCase> out;
-  out.reserve(g.compensators.size() * steps.size() * sets.size() * g.stribeck_mps.size());
+  out.reserve(g.compensators.size() * all_delays(g).size() * steps.size() * sets.size() * g.stribeck_mps.size());
   for (const auto& comp : g.compensators) {
-    for (double step : steps) {
-      for (const auto& f : sets) {
-        for (double vs : g.stribeck_mps) out.push_back({comp, step, f, vs, eq5_eq6_hold(base, f)});
+    for (int d : compensator_delays(g, comp)) {
+      for (double step : steps) {
+        for (const auto& f : sets) {
+          for (double vs : g.stribeck_mps) out.push_back({comp, step, f, vs, eq5_eq6_hold(base, f), d});
+        }
       }
     }
   }
@@ -69,6 +91,7 @@ SimConfig case_config(const SimConfig& base, const SweepCase& c) {
   f.fc_pos_N = c.friction.fc_pos_N;
   f.fc_neg_N = c.friction.fc_neg_N;
   f.stribeck_velocity_mps = c.stribeck_mps;
+  cfg.drive_delay_ticks = c.drive_delay_ticks;
   return cfg;
 }
 

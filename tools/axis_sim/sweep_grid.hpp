@@ -1,5 +1,6 @@
 // The scenario grid of `axis-sim sweep`: steps, real-plant friction around the nominal design values (with direction
-// asymmetry) and Stribeck velocities, per compensator. The compensator's design values stay those of the base config.
+// asymmetry) and Stribeck velocities, per compensator and drive transport delay. The compensator's design values stay
+// those of the base config.
 #pragma once
 
 #include <string>
@@ -14,6 +15,9 @@ struct FrictionSet {
   bool operator==(const FrictionSet&) const = default;
 };
 
+// The compensator the firmware ships (docs/compensation.md), which the sweep also runs at extra delays.
+inline constexpr const char* kShippedCompensator = "proposed-sampled";
+
 struct GridSpec {
   std::vector<double> steps_m;  // empty: default_steps_m()
   std::vector<double> stribeck_mps{1e-3, 1e-2};
@@ -21,6 +25,12 @@ struct GridSpec {
   double friction_spread = 0.2;  // friction factors {1-X, 1-X/2, 1, 1+X/2, 1+X}
   double fs_nominal_N = 13.0;
   double fc_nominal_N = 10.0;
+  // Drive transport delays in ticks (SimConfig::drive_delay_ticks): every compensator runs at each of these; the
+  // first is the headline ("compensators" in the JSON).
+  std::vector<int> drive_delays{0};
+  // The shipped compensator also runs at these delays (those already in drive_delays are skipped). Empty here;
+  // `axis-sim sweep` defaults to {1}, the CAN path's delay.
+  std::vector<int> shipped_delays;
 };
 
 // +-{0.1, 0.3, 1, 3, 10, 20} mm.
@@ -44,11 +54,17 @@ struct SweepCase {
   FrictionSet friction;
   double stribeck_mps = 0.0;
   bool eq5_eq6_hold = true;
+  int drive_delay_ticks = 0;
 };
 
-// Compensator-major, then step, friction set, Stribeck velocity.
+// The delays compensator runs at: drive_delays, then for the shipped compensator the shipped_delays not among them.
+std::vector<int> compensator_delays(const GridSpec& g, const std::string& compensator);
+// Every delay of the grid, in order of first appearance (drive_delays, then the shipped compensator's extras).
+std::vector<int> all_delays(const GridSpec& g);
+
+// Compensator-major, then delay, step, friction set, Stribeck velocity.
 std::vector<SweepCase> build_cases(const GridSpec& g, const SimConfig& base);
-// The base config with the case's compensator, step and real-plant friction.
+// The base config with the case's compensator, step, real-plant friction and drive delay.
 SimConfig case_config(const SimConfig& base, const SweepCase& c);
 
 }  // namespace axis_sim

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <string>
 
 namespace axis_sim {
 namespace {
@@ -42,23 +43,54 @@ std::string ratio(double x) {
 void table_rows(std::ostringstream& s, const SweepResult& r, Totals CompensatorSummary::*which) {
   const double count = r.base.encoder_resolution_m;
   char line[256];
-  std::snprintf(line, sizeof line, "%-17s %6s %7s %10s %10s %11s %11s %9s\n", "compensator", "cases", "pass",
-                "worst |e|", "worst os", "median t/te", "worst t/te", "unsettled");
+  std::snprintf(line, sizeof line, "%-17s %5s %6s %7s %10s %10s %11s %11s %9s\n", "compensator", "delay", "cases",
+                "pass", "worst |e|", "worst os", "median t/te", "worst t/te", "unsettled");
   s << line;
-  std::snprintf(line, sizeof line, "%-17s %6s %7s %10s %10s %11s %11s %9s\n", "", "", "[%]", "[counts]", "[counts]", "",
-                "", "");
+  std::snprintf(line, sizeof line, "%-17s %5s %6s %7s %10s %10s %11s %11s %9s\n", "", "[tk]", "", "[%]", "[counts]",
+                "[counts]", "", "", "");
   s << line;
   for (const auto& c : r.summary) {
     const Totals& t = c.*which;
     if (t.cases == 0) {
-      std::snprintf(line, sizeof line, "%-17s %6d\n", c.name.c_str(), 0);
+      std::snprintf(line, sizeof line, "%-17s %5d %6d\n", c.name.c_str(), c.drive_delay_ticks, 0);
     } else {
-      std::snprintf(line, sizeof line, "%-17s %6zu %7.1f %10.2f %10.2f %11s %11s %9zu\n", c.name.c_str(), t.cases,
-                    100.0 * t.pass_fraction(), t.worst_final_error_m / count, t.worst_overshoot_m / count,
-                    ratio(t.median_settling_ratio).c_str(), ratio(t.worst_settling_ratio).c_str(), t.unsettled);
+      std::snprintf(line, sizeof line, "%-17s %5d %6zu %7.1f %10.2f %10.2f %11s %11s %9zu\n", c.name.c_str(),
+                    c.drive_delay_ticks, t.cases, 100.0 * t.pass_fraction(), t.worst_final_error_m / count,
+                    t.worst_overshoot_m / count, ratio(t.median_settling_ratio).c_str(),
+                    ratio(t.worst_settling_ratio).c_str(), t.unsettled);
     }
     s << line;
   }
+}
+
+std::string ints(const std::vector<int>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + std::to_string(v[i]);
+  return s + "]";
+}
+
+std::string summary_json(const CompensatorSummary& c) {
+  std::ostringstream s;
+  s << "{\"name\": \"" << c.name << "\", \"drive_delay_ticks\": " << c.drive_delay_ticks << ", "
+    << totals_json(c.holding) << ",\n   \"violating_eq5_eq6\": {" << totals_json(c.violating) << "},\n   \"all\": {"
+    << totals_json(c.all) << "}}";
+  return s.str();
+}
+
+std::string certificate_json(const firmware::stability::StabilityReport& c) {
+  std::ostringstream s;
+  s << "{\"delay_ticks\": " << c.model.delay_ticks << ", \"verdict\": \"" << firmware::axis::to_string(c.verdict)
+    << "\", \"eq7\": " << num(c.eq7) << ", \"sampled_stable\": " << (c.sampled_stable ? "true" : "false")
+    << ", \"k2\": " << num(c.k2) << ", \"k2_hz\": " << num(c.k2_hz) << ", \"k_limit\": " << num(c.k_limit)
+    << ", \"k_limit_hz\": " << num(c.k_limit_hz) << ", \"min_k2\": " << num(c.min_k2) << "}";
+  return s.str();
+}
+
+std::string fixed(double x, const char* f) {
+  if (std::isinf(x)) return "inf";
+  char b[32];
+  std::snprintf(b, sizeof b, f, x);
+  return b;
 }
 
 }  // namespace
@@ -79,7 +111,18 @@ std::string sweep_table(const SweepResult& r) {
   s << "design: f_o = " << b.fo_pos << "/" << b.fo_neg << " N, f_u = " << b.fu_pos << "/" << b.fu_neg
     << " N, f_hat = " << b.f_hat_pos << "/" << b.f_hat_neg << " N (+x/-x)\n";
   s << "pass: |final error| <= 1 count and no limit cycle; t/te: settling time to 1 count over exact's on the same "
-       "step\n\n";
+       "step at the same delay; delay: the drive's transport delay in ticks (1: CiA 402 over CAN)\n";
+  for (const auto& c : certificates(r)) {
+    s << "certificate at delay " << c.model.delay_ticks << ": ";
+    if (!c.sampled_stable) {
+      s << "the sampled loop is unstable at k = 1";
+    } else {
+      s << "sector [1, " << fixed(c.k2, "%.2f") << "] (circle criterion), constant gains stable for k < "
+        << fixed(c.k_limit, "%.2f");
+    }
+    s << " (" << firmware::axis::to_string(c.verdict) << ")\n";
+  }
+  s << "\n";
   std::size_t violating = 0;
   for (const auto& c : r.summary) violating += c.violating.cases;
   s << (violating ? "cases where Eqs. (5)/(6) hold for the real plant:\n" : "");
@@ -108,24 +151,47 @@ std::string sweep_json(const SweepResult& r) {
     << ", \"encoder_resolution_m\": " << num(b.encoder_resolution_m) << ", \"fo_pos\": " << num(b.fo_pos)
     << ", \"fo_neg\": " << num(b.fo_neg) << ", \"fu_pos\": " << num(b.fu_pos) << ", \"fu_neg\": " << num(b.fu_neg)
     << ", \"f_hat_pos\": " << num(b.f_hat_pos) << ", \"f_hat_neg\": " << num(b.f_hat_neg)
-    << ", \"kubo_threshold_mps\": " << num(b.kubo_threshold_mps) << "},\n \"compensators\": [";
-  for (std::size_t i = 0; i < r.summary.size(); ++i) {
-    const auto& c = r.summary[i];
-    s << (i ? ",\n  " : "\n  ") << "{\"name\": \"" << c.name << "\", " << totals_json(c.holding)
-      << ",\n   \"violating_eq5_eq6\": {" << totals_json(c.violating) << "},\n   \"all\": {" << totals_json(c.all)
-      << "}}";
+    << ", \"kubo_threshold_mps\": " << num(b.kubo_threshold_mps) << ", \"drive_delays_ticks\": " << ints(g.drive_delays)
+    << ", \"shipped_compensator\": \"" << kShippedCompensator
+    << "\", \"shipped_delays_ticks\": " << ints(compensator_delays(g, kShippedCompensator))
+    << "},\n \"compensators\": [";
+  // "compensators": one entry per compensator at the grid's first delay (the figures of a sweep without delays);
+  // "by_delay": every compensator at every delay it ran at.
+  const int first = g.drive_delays.empty() ? 0 : g.drive_delays.front();
+  bool any = false;
+  for (const auto& c : r.summary) {
+    if (c.drive_delay_ticks != first) continue;
+    s << (any ? ",\n  " : "\n  ") << summary_json(c);
+    any = true;
   }
+  s << "\n],\n \"by_delay\": [";
+  for (std::size_t i = 0; i < r.summary.size(); ++i) s << (i ? ",\n  " : "\n  ") << summary_json(r.summary[i]);
+  s << "\n],\n \"certificates\": [";
+  const auto certs = certificates(r);
+  for (std::size_t i = 0; i < certs.size(); ++i) s << (i ? ",\n  " : "\n  ") << certificate_json(certs[i]);
   s << "\n]}\n";
   return s.str();
 }
 
-std::string write_sweep_csv(const std::string& path, const SweepResult& r) {
+std::vector<firmware::stability::StabilityReport> certificates(const SweepResult& r) {
+  std::vector<firmware::stability::StabilityReport> out;
+  for (int d : all_delays(r.grid)) {
+    SimConfig c = r.base;
+    c.drive_delay_ticks = d;
+    c.delay_ticks = d;  // the certificate at exactly this delay
+    out.push_back(firmware::stability::analyse(to_axis_params(c)));
+  }
+  return out;
+}
+
+std::string write_sweep_csv(const std::string& path, const SweepResult& r, bool label_delays) {
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (!f) return "cannot write '" + path + "'";
   std::fputs(
       "compensator,step_m,fs_pos,fs_neg,fc_pos,fc_neg,stribeck_velocity,eq5_eq6_hold,pass,overshoot_m,final_error_m,"
-      "peak_to_peak_m,velocity_reversals,limit_cycle,settling_time_1count_s,settling_ratio\n",
+      "peak_to_peak_m,velocity_reversals,limit_cycle,settling_time_1count_s,settling_ratio,drive_delay_ticks\n",
       f);
+  const int first = r.grid.drive_delays.empty() ? 0 : r.grid.drive_delays.front();
   for (std::size_t i = 0; i < r.cases.size(); ++i) {
     const SweepCase& c = r.cases[i];
     const Metrics& m = r.run.metrics[i];
@@ -134,10 +200,12 @@ std::string write_sweep_csv(const std::string& path, const SweepResult& r) {
     if (m.settling_time_1count_s) std::snprintf(t1, sizeof t1, "%.9g", *m.settling_time_1count_s);
     char rt[32] = "inf";
     if (std::isfinite(o.settling_ratio)) std::snprintf(rt, sizeof rt, "%.6g", o.settling_ratio);
-    std::fprintf(f, "%s,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%.9g,%.9g,%.9g,%d,%d,%s,%s\n", c.compensator.c_str(),
+    std::string name = c.compensator;
+    if (label_delays && c.drive_delay_ticks != first) name += " d=" + std::to_string(c.drive_delay_ticks);
+    std::fprintf(f, "%s,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%d,%.9g,%.9g,%.9g,%d,%d,%s,%s,%d\n", name.c_str(),
                  c.step_m, c.friction.fs_pos_N, c.friction.fs_neg_N, c.friction.fc_pos_N, c.friction.fc_neg_N,
                  c.stribeck_mps, c.eq5_eq6_hold ? 1 : 0, o.pass ? 1 : 0, m.overshoot_m, m.final_error_m,
-                 m.peak_to_peak_m, m.velocity_reversals, m.limit_cycle ? 1 : 0, t1, rt);
+                 m.peak_to_peak_m, m.velocity_reversals, m.limit_cycle ? 1 : 0, t1, rt, c.drive_delay_ticks);
   }
   const bool ok = std::fflush(f) == 0 && !std::ferror(f);
   return std::fclose(f) == 0 && ok ? std::string() : "error writing '" + path + "'";

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "firmware/stability/stability.hpp"
 #include "sweep_grid.hpp"
 #include "sweep_run.hpp"
 #include "sweep_stats.hpp"
@@ -21,9 +22,14 @@ struct SweepResult {
   unsigned threads = 1;
 };
 
+// The firmware's stability certificate (firmware::stability::analyse) of the base configuration at each delay of the
+// grid, in all_delays() order.
+std::vector<firmware::stability::StabilityReport> certificates(const SweepResult& r);
+
 std::string sweep_table(const SweepResult& r);
 std::string sweep_json(const SweepResult& r);
-// One row per case; returns an error message or empty.
-std::string write_sweep_csv(const std::string& path, const SweepResult& r);
+// One row per case; returns an error message or empty. With label_delays (for the plot), a case at a delay other
+// than the grid's first shows as compensator "NAME d=D".
+std::string write_sweep_csv(const std::string& path, const SweepResult& r, bool label_delays = false);
 
 }  // namespace axis_sim

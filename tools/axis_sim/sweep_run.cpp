@@ -8,6 +8,7 @@
 #include <string>
 #include <system_error>
 #include <thread>
+#include <utility>
 
 namespace axis_sim {
 namespace {
@@ -24,13 +25,14 @@ SweepRun run_sweep(const SimConfig& base, const std::vector<SweepCase>& cases, u
   const auto t0 = std::chrono::steady_clock::now();
   // Jobs: the exact references first (one per distinct step), then every non-exact case.
   std::vector<Job> jobs;
-  std::vector<double> ref_steps;
+  std::vector<std::pair<double, int>> ref_keys;  // (step, drive delay)
   std::vector<std::size_t> ref_of(cases.size()), job_of(cases.size());
   for (std::size_t i = 0; i < cases.size(); ++i) {
-    const auto it = std::find(ref_steps.begin(), ref_steps.end(), cases[i].step_m);
-    ref_of[i] = static_cast<std::size_t>(it - ref_steps.begin());
-    if (it != ref_steps.end()) continue;
-    ref_steps.push_back(cases[i].step_m);
+    const std::pair<double, int> key{cases[i].step_m, cases[i].drive_delay_ticks};
+    const auto it = std::find(ref_keys.begin(), ref_keys.end(), key);
+    ref_of[i] = static_cast<std::size_t>(it - ref_keys.begin());
+    if (it != ref_keys.end()) continue;
+    ref_keys.push_back(key);
     SweepCase c = cases[i];
     c.compensator = "exact";
     jobs.push_back({case_config(base, c), {}, {}});

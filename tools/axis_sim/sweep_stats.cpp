@@ -54,13 +54,22 @@ std::vector<CompensatorSummary> summarize(const std::vector<std::string>& compen
                                           const std::vector<SweepCase>& cases, const std::vector<Outcome>& outcomes) {
   std::vector<CompensatorSummary> out;
   for (const auto& name : compensators) {
-    std::vector<Outcome> hold, viol, all;
-    for (std::size_t i = 0; i < cases.size(); ++i) {
-      if (cases[i].compensator != name) continue;
-      (cases[i].eq5_eq6_hold ? hold : viol).push_back(outcomes[i]);
-      all.push_back(outcomes[i]);
+    std::vector<int> delays;
+    for (const auto& c : cases) {
+      if (c.compensator == name && std::find(delays.begin(), delays.end(), c.drive_delay_ticks) == delays.end()) {
+        delays.push_back(c.drive_delay_ticks);
+      }
     }
-    out.push_back({name, totals(hold), totals(viol), totals(all)});
+    if (delays.empty()) delays.push_back(0);
+    for (int d : delays) {
+      std::vector<Outcome> hold, viol, all;
+      for (std::size_t i = 0; i < cases.size(); ++i) {
+        if (cases[i].compensator != name || cases[i].drive_delay_ticks != d) continue;
+        (cases[i].eq5_eq6_hold ? hold : viol).push_back(outcomes[i]);
+        all.push_back(outcomes[i]);
+      }
+      out.push_back({name, d, totals(hold), totals(viol), totals(all)});
+    }
   }
   return out;
 }

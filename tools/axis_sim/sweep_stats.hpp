@@ -34,11 +34,14 @@ double median(std::vector<double> x);  // mean of the middle two for an even cou
 
 struct CompensatorSummary {
   std::string name;
+  int drive_delay_ticks = 0;
   Totals holding;    // cases where Eqs. (5)/(6) hold for the real plant: the headline figures
   Totals violating;  // cases where they do not
   Totals all;
 };
 
+// One summary per compensator and drive delay, compensators in the given order, each one's delays in order of
+// first appearance among the cases (a compensator without cases gets one empty summary at delay 0).
 std::vector<CompensatorSummary> summarize(const std::vector<std::string>& compensators,
                                           const std::vector<SweepCase>& cases, const std::vector<Outcome>& outcomes);
 
