@@ -4,6 +4,7 @@ add_library(axis_hal STATIC
   src/can.cpp
   src/canopen.cpp
   src/cia402.cpp
+  src/cia402_master.cpp
   src/drive.cpp)
 target_include_directories(axis_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(axis_hal PRIVATE -fno-exceptions -fno-rtti -Wdouble-promotion)

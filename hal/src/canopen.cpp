@@ -11,7 +11,15 @@ CanFrame frame(std::uint32_t id, std::uint8_t len) noexcept {
   return f;
 }
 
-bool classic_data(const CanFrame& f) noexcept { return (f.flags & (CanFrame::kExtended | CanFrame::kRemote)) == 0; }
+// CANopen (CiA 301) runs on classic base-format data frames: extended, remote and FD frames are not ours.
+bool classic_data(const CanFrame& f) noexcept {
+  return (f.flags & (CanFrame::kExtended | CanFrame::kRemote | CanFrame::kFd)) == 0;
+}
+
+// The bytes of a value of `size` bytes (1..4; other sizes: all 4).
+std::uint32_t sized(std::uint32_t value, std::uint8_t size) noexcept {
+  return size >= 1 && size < 4 ? value & ((1U << (8U * size)) - 1U) : value;
+}
 
 bool known_state(std::uint8_t s) noexcept { return s == 0x00 || s == 0x04 || s == 0x05 || s == 0x7F; }
 
@@ -35,7 +43,10 @@ CanFrame encode_sdo(std::uint32_t id, const SdoMessage& m, bool from_client) noe
   std::uint8_t b0 = 0;
   std::uint32_t data = m.value;
   switch (m.kind) {
-    case SdoKind::download_request: b0 = expedited(kCcsDownload, m.size); break;
+    case SdoKind::download_request:
+      b0 = expedited(kCcsDownload, m.size);
+      data = sized(m.value, m.size);  // the bytes beyond the size are not data: sent as 0
+      break;
     case SdoKind::download_response:
       b0 = static_cast<std::uint8_t>(kScsDownload << 5);
       data = 0;
@@ -44,7 +55,10 @@ CanFrame encode_sdo(std::uint32_t id, const SdoMessage& m, bool from_client) noe
       b0 = static_cast<std::uint8_t>(kCcsUpload << 5);
       data = 0;
       break;
-    case SdoKind::upload_response: b0 = expedited(kScsUpload, m.size); break;
+    case SdoKind::upload_response:
+      b0 = expedited(kScsUpload, m.size);
+      data = sized(m.value, m.size);
+      break;
     case SdoKind::abort: b0 = static_cast<std::uint8_t>(kCsAbort << 5); break;
     case SdoKind::invalid:
     case SdoKind::segmented:
@@ -106,8 +120,7 @@ SdoMessage decode_sdo(const CanFrame& f, bool as_server) noexcept {
     }
   }
   if (m.kind == SdoKind::upload_response || m.kind == SdoKind::download_request) {
-    const std::uint8_t n = m.size == 0 ? 4 : m.size;
-    if (n < 4) m.value &= (1U << (8U * n)) - 1U;  // unused bytes carry no data
+    m.value = sized(m.value, m.size);  // unused bytes carry no data
   }
   return m;
 }

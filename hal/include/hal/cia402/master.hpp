@@ -14,6 +14,7 @@
 //                     delay (transport_delay_ticks() = 1), which the stability certificate includes.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "hal/can.hpp"
@@ -71,7 +72,27 @@ struct MasterCounters {
   std::uint32_t sdo_requests = 0;
   std::uint32_t tx_failed = 0;  // sends the bus refused
   std::uint32_t ignored = 0;    // frames of other nodes or of no interest
+  std::uint32_t bad_tpdos = 0;  // TPDOs of the drive with a length other than their mapping's (counted as a miss)
 };
+
+// The abort codes the master reports in DriveStatus::abort_code for failures it detects itself (the drive's own
+// aborts are reported as received). status().object is index << 8 | subindex of the failing object, 0 for the NMT
+// part of the boot (no boot-up message, never operational).
+namespace master_code {
+// An SDO unanswered for sdo_timeout_ms; also: no boot-up message within boot_timeout_ms (object 0).
+inline constexpr std::uint32_t kTimeout = hal::canopen::abort_code::kTimeout;  // 0x05040000
+// A response of the wrong kind (a download response to a read, a segmented or block transfer, a malformed frame).
+inline constexpr std::uint32_t kUnexpectedResponse = hal::canopen::abort_code::kCommandSpecifier;  // 0x05040001
+// A response naming another index/subindex than the request.
+inline constexpr std::uint32_t kWrongObject = hal::canopen::abort_code::kGeneral;  // 0x08000000
+// A read value of the wrong size (size indicated and not the object's data type).
+inline constexpr std::uint32_t kWrongSize = hal::canopen::abort_code::kLength;  // 0x06070010
+// A read value the master cannot run with: 0x6502 without the CST bit, 0x6061 != 10, 0x6076 = 0; also an invalid
+// drive node id in the configuration (object 0).
+inline constexpr std::uint32_t kValueRefused = hal::canopen::abort_code::kValueRange;  // 0x06090030
+// Heartbeats arrive after NMT start but never say operational within boot_timeout_ms (object 0).
+inline constexpr std::uint32_t kNotOperational = hal::canopen::abort_code::kDeviceState;  // 0x08000022
+}  // namespace master_code
 
 class Cia402Drive final : public hal::Drive {
  public:
@@ -80,6 +101,7 @@ class Cia402Drive final : public hal::Drive {
   // Boot: NMT reset communication, then the configuration (docs/cia402.md), then NMT start. Non-blocking; progress in
   // boot_phase(). Called again (after CLEAR_FAULT of a boot failure) it starts over.
   void start() noexcept;
+  // Takes at most max_frames received frames (fewer when none is pending) and handles each.
   void poll(int max_frames) noexcept;
   void handle(const hal::CanFrame& f) noexcept;
   void begin_cycle() noexcept;
@@ -87,7 +109,11 @@ class Cia402Drive final : public hal::Drive {
   [[nodiscard]] bool feedback_ready() const noexcept;
 
   // hal::Drive
+  // Before the boot is operational there is no sample: valid = false (no miss is counted). Once operational: this
+  // cycle's TPDO1, else (a miss) the last sample until max_missed_feedback consecutive misses, then feedback_timeout.
   hal::Feedback read_feedback() noexcept override;
+  // One RPDO per cycle (the first call after begin_cycle(); later calls in the same cycle are ignored), only when
+  // operational. The torque is 0 unless the drive is enabled.
   void command_torque(float command) noexcept override;
   void enable() noexcept override;
   void disable() noexcept override;
@@ -95,21 +121,113 @@ class Cia402Drive final : public hal::Drive {
   [[nodiscard]] hal::DriveStatus status() const noexcept override;
   [[nodiscard]] int transport_delay_ticks() const noexcept override { return 1; }
 
-  [[nodiscard]] BootPhase boot_phase() const noexcept;
-  [[nodiscard]] State drive_state() const noexcept;  // the last statusword's state
-  [[nodiscard]] std::uint16_t statusword() const noexcept;
-  [[nodiscard]] std::uint32_t rated_torque_milli() const noexcept;  // 0x6076 as read at boot
-  [[nodiscard]] std::uint8_t polarity() const noexcept;             // 0x607E as read at boot
-  [[nodiscard]] const MasterCounters& counters() const noexcept;
-  [[nodiscard]] const MasterConfig& config() const noexcept;
+  [[nodiscard]] BootPhase boot_phase() const noexcept { return phase_; }
+  [[nodiscard]] State drive_state() const noexcept { return decode_state(statusword_); }  // the last statusword's
+  [[nodiscard]] std::uint16_t statusword() const noexcept { return statusword_; }
+  [[nodiscard]] std::uint32_t rated_torque_milli() const noexcept { return rated_milli_; }  // 0x6076 read at boot
+  // 0x6072 as read at boot (0 when the drive has no such object: saturation at the int16 range only).
+  [[nodiscard]] std::uint16_t max_torque_permille() const noexcept { return max_permille_; }
+  [[nodiscard]] std::uint8_t polarity() const noexcept { return polarity_; }  // 0x607E as read at boot
+  [[nodiscard]] const MasterCounters& counters() const noexcept { return counters_; }
+  [[nodiscard]] const MasterConfig& config() const noexcept { return config_; }
+  // The controlword of the last RPDO sent.
+  [[nodiscard]] std::uint16_t controlword() const noexcept { return controlword_; }
+
+  // The boot's SDO sequence (built by start() from the configuration); for docs and tests.
+  enum class Check : std::uint8_t { none, cst_supported, mode_is_cst, rated_torque, max_torque, polarity };
+  struct SdoStep {
+    std::uint16_t index = 0;
+    std::uint8_t subindex = 0;
+    bool write = false;
+    std::uint8_t size = 0;  // bytes written, or the object's size when read
+    std::uint32_t value = 0;
+    Check check = Check::none;
+    bool optional = false;  // "object / subindex does not exist" (0x06020000, 0x06090011) counts as done
+  };
+  static constexpr std::size_t kMaxSteps = 40;
+  [[nodiscard]] std::size_t boot_steps() const noexcept { return step_count_; }
+  [[nodiscard]] const SdoStep& boot_step(std::size_t i) const noexcept { return steps_[i < kMaxSteps ? i : 0]; }
 
  private:
-  // Implementation state: see src/cia402_master.cpp (fixed size, no heap).
-  struct Impl;
-  // Large enough for the implementation; checked by a static_assert there.
-  alignas(8) unsigned char storage_[512];
-  Impl& impl() noexcept;
-  [[nodiscard]] const Impl& impl() const noexcept;
+  void reset_runtime() noexcept;
+  void build_steps() noexcept;
+  void add_step(const SdoStep& s) noexcept;
+  bool send(const hal::CanFrame& f) noexcept;
+  void send_nmt(hal::canopen::NmtCommand c) noexcept;
+  void send_sdo() noexcept;
+  void send_sdo_abort(std::uint32_t code) noexcept;
+  void advance_sdo() noexcept;
+  void fail_step(std::uint32_t code) noexcept;
+  void latch(hal::DriveFault f, std::uint16_t error_code, std::uint32_t object, std::uint32_t abort_code,
+             bool reboot) noexcept;
+  void on_heartbeat(hal::canopen::NmtState s) noexcept;
+  void on_emcy(const hal::canopen::Emcy& e) noexcept;
+  void on_sdo(const hal::CanFrame& f) noexcept;
+  void on_tpdo1(const hal::CanFrame& f) noexcept;
+  void on_tpdo2(const hal::CanFrame& f) noexcept;
+  void enter_operational() noexcept;
+  [[nodiscard]] std::uint16_t next_controlword() const noexcept;
+  [[nodiscard]] std::uint32_t ticks_for_ms(std::uint32_t ms) const noexcept;
+
+  hal::CanBus& bus_;
+  MasterConfig config_;
+  MasterCounters counters_;
+
+  // Boot.
+  BootPhase phase_ = BootPhase::idle;
+  SdoStep steps_[kMaxSteps]{};
+  std::size_t step_count_ = 0;
+  std::size_t step_ = 0;
+  bool tx_pending_ = false;       // the phase's frame (NMT reset, SDO request, NMT start) still has to go out
+  bool sdo_outstanding_ = false;  // the current SDO request went out and waits for its response
+  std::uint32_t phase_age_ = 0;   // begin_cycle() calls in the current wait (boot-up, SDO response, operational)
+  std::uint32_t sdo_ticks_ = 1;
+  std::uint32_t boot_ticks_ = 1;
+  std::uint32_t hb_ticks_ = 0;  // 0: no consumer
+  std::uint32_t enable_ticks_ = 1;
+  std::uint32_t reset_ticks_ = 1;
+
+  // Heartbeat consumer (from the acknowledged 0x1017 write on).
+  bool hb_monitor_ = false;
+  std::uint32_t hb_age_ = 0;
+
+  // The latched fault.
+  hal::DriveFault fault_ = hal::DriveFault::none;
+  std::uint16_t error_code_ = 0;
+  std::uint32_t object_ = 0;
+  std::uint32_t abort_code_ = 0;
+  bool needs_reboot_ = false;        // reset_fault() boots again (boot failure, NMT state or link lost)
+  bool quick_stop_latched_ = false;  // the fault came while enabled and the reaction is quick_stop
+  std::uint16_t last_emcy_code_ = 0;
+
+  // CiA 402 state machine.
+  std::uint16_t statusword_ = 0;
+  bool have_statusword_ = false;
+  bool want_enabled_ = false;
+  bool enabled_ = false;
+  std::uint32_t enable_age_ = 0;
+  bool resetting_ = false;        // fault reset under way (rising edge of bit 7, then wait for a non-fault state)
+  std::uint8_t reset_rpdos_ = 0;  // RPDOs sent in the reset: 0 -> bit 7 low, then high
+  std::uint32_t reset_age_ = 0;
+  std::uint16_t controlword_ = 0;
+
+  // The cycle.
+  bool cycle_active_ = false;  // begin_cycle() ran while operational (a SYNC was due)
+  bool cycle_tpdo1_ = false;
+  bool cycle_tpdo2_ = false;
+  bool cycle_read_ = false;
+  bool cycle_rpdo_ = false;
+  std::uint8_t missed_ = 0;
+  hal::Feedback cycle_result_{};
+  hal::Feedback last_{};
+  bool has_sample_ = false;
+  std::int32_t position_ = 0;
+  std::int32_t velocity_raw_ = 0;
+
+  // Read at boot.
+  std::uint32_t rated_milli_ = 0;
+  std::uint16_t max_permille_ = 0;
+  std::uint8_t polarity_ = 0;
 };
 
 }  // namespace hal::cia402
