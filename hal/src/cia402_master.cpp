@@ -171,8 +171,7 @@ void Cia402Drive::start() noexcept {
 bool Cia402Drive::send(const hal::CanFrame& f) noexcept {
   const hal::CanStatus s = bus_.send(f);
   if (s == hal::CanStatus::ok) return true;
-  counters_.tx_failed++;
-  if (s == hal::CanStatus::bus_off) latch(hal::DriveFault::bus_off, 0, 0, 0, true);
+  counters_.tx_failed++;  // bus off itself is noticed by begin_cycle() (bus_state())
   return false;
 }
 
