@@ -3,6 +3,8 @@
 // step over one tick of delay (the CAN path's, docs/compensation.md "Over CAN: one tick of delay").
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,7 @@
 #include "sim_hal/sim_drive.hpp"
 #include "sweep.hpp"
 #include "sweep_grid.hpp"
+#include "sweep_report.hpp"
 #include "sweep_run.hpp"
 #include "sweep_stats.hpp"
 
@@ -241,4 +244,60 @@ TEST_CASE("closed loop over one tick of delay: proposed-sampled settles a 1 mm s
     CHECK_FALSE(m.limit_cycle);
     CHECK(m.settling_time_1count_s.has_value());
   }
+}
+
+TEST_CASE("sweep output: existing JSON fields kept, per-delay entries and certificates added, CSV delay column",
+          "[sweep][delay]") {
+  SweepResult r;
+  r.grid.compensators = {"exact", kShippedCompensator};
+  r.grid.steps_m = {3e-4};
+  r.grid.friction_spread = 0.0;
+  r.grid.stribeck_mps = {1e-3};
+  r.grid.shipped_delays = {1};
+  r.friction_sets = friction_sets(r.grid);
+  r.cases = build_cases(r.grid, r.base);
+  REQUIRE(r.cases.size() == 3);
+  r.run = run_sweep(r.base, r.cases, 1, false);
+  for (std::size_t i = 0; i < r.cases.size(); ++i)
+    r.outcomes.push_back(outcome(r.run.metrics[i], r.run.exact[i], 1e-6));
+  r.summary = summarize(r.grid.compensators, r.cases, r.outcomes);
+  const std::string j = sweep_json(r);
+  // "compensators" holds the first delay only, under the names it always had.
+  const auto comps = j.find("\"compensators\": [");
+  const auto by_delay = j.find("\"by_delay\": [");
+  const auto certs = j.find("\"certificates\": [");
+  REQUIRE(comps != std::string::npos);
+  REQUIRE(by_delay != std::string::npos);
+  REQUIRE(certs != std::string::npos);
+  const std::string head = j.substr(comps, by_delay - comps);
+  CHECK(head.find("\"name\": \"proposed-sampled\", \"drive_delay_ticks\": 0, \"cases\": 1, \"pass_fraction\"") !=
+        std::string::npos);
+  CHECK(head.find("\"drive_delay_ticks\": 1") == std::string::npos);
+  CHECK(head.find("\"median_settling_ratio\"") != std::string::npos);
+  CHECK(j.substr(by_delay, certs - by_delay).find("\"name\": \"proposed-sampled\", \"drive_delay_ticks\": 1") !=
+        std::string::npos);
+  CHECK(j.find("{\"delay_ticks\": 1, \"verdict\": \"ok\"", certs) != std::string::npos);
+  CHECK(j.find("\"shipped_delays_ticks\": [0, 1]") != std::string::npos);
+  const auto c = certificates(r);
+  REQUIRE(c.size() == 2);
+  CHECK(c[0].k2 == Approx(5.53).margin(0.01));
+  CHECK(c[1].k2 == Approx(2.74).margin(0.01));
+  CHECK(sweep_table(r).find("certificate at delay 1: sector [1, 2.74]") != std::string::npos);
+
+  const std::string path = "/tmp/axis_sim_test_sweep_delay.csv";
+  for (bool labelled : {false, true}) {
+    REQUIRE(write_sweep_csv(path, r, labelled).empty());
+    std::ifstream f(path);
+    std::string header, row;
+    std::getline(f, header);
+    CHECK(header.size() > 18);
+    CHECK(header.substr(header.size() - 18) == ",drive_delay_ticks");
+    std::vector<std::string> rows;
+    while (std::getline(f, row)) rows.push_back(row);
+    REQUIRE(rows.size() == 3);
+    CHECK(rows[2].back() == '1');
+    CHECK(rows[2].rfind(labelled ? "proposed-sampled d=1," : "proposed-sampled,", 0) == 0);
+    CHECK(rows[1].rfind("proposed-sampled,", 0) == 0);
+  }
+  std::remove(path.c_str());
 }

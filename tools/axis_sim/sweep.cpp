@@ -247,6 +247,16 @@ std::string describe(const SweepCase& c) {
 int plot(const std::string& csv, const std::string& png, const SweepResult& r) {
   std::string delays;
   for (int d : r.grid.drive_delays) delays += (delays.empty() ? "" : ",") + std::to_string(d);
+  std::string extra;
+  for (int d : compensator_delays(r.grid, kShippedCompensator)) {
+    if (std::find(r.grid.drive_delays.begin(), r.grid.drive_delays.end(), d) != r.grid.drive_delays.end()) continue;
+    extra += (extra.empty() ? "" : ",") + std::to_string(d);
+  }
+  if (std::find(r.grid.compensators.begin(), r.grid.compensators.end(), kShippedCompensator) ==
+      r.grid.compensators.end()) {
+    extra.clear();
+  }
+  if (!extra.empty()) delays += std::string(" (") + kShippedCompensator + " also " + extra + ")";
   char title[300];
   std::snprintf(title, sizeof title,
                 "axis-sim sweep: %zu steps, fs = %g N and fc = %g N +-%g %%, %zu Stribeck velocities, %g Hz, "
