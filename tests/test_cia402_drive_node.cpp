@@ -5,10 +5,14 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <vector>
 
+#include "firmware/axis/axis.hpp"
 #include "hal/canopen/canopen.hpp"
 #include "hal/cia402/cia402.hpp"
+#include "hal/cia402/master.hpp"
+#include "sim_config.hpp"
 #include "sim_hal/cia402_drive_node.hpp"
 #include "sim_hal/loopback_can.hpp"
 #include "sim_hal/plant.hpp"
@@ -727,7 +731,28 @@ TEST_CASE("drive node: TPDOs dropped and delayed", "[sim-drive]") {
   r.sync();
   r.sync();
   CHECK(r.take_id(t2).size() == 5);
-  // A delay in microseconds of node time.
+  // A delay in microseconds of node time: in lock-step a SYNC period counts 1000 us; elapse_us() right after a SYNC
+  // does not count (SYNCs are the time base while they flow).
+  r.node.set_tpdo_delay_us(1500);
+  r.sync();
+  r.node.elapse_us(100'000);
+  CHECK(r.take_id(t2).empty());
+  r.sync();  // + 1000 us: not yet
+  CHECK(r.take_id(t2).empty());
+  r.sync();  // + 2000 us: the first one
+  CHECK(r.take_id(t2).size() == 1);
+  r.node.set_tpdo_delay_us(0);
+  r.sync();
+  CHECK(r.take_id(t2).size() == 2);  // the held one (due at + 2500 us: now + 3000) and the new one
+}
+
+TEST_CASE("drive node: TPDOs delayed in real time", "[sim-drive]") {
+  Cia402DriveConfig c;
+  c.time_base = sim_hal::TimeBase::caller;
+  Rig r(c);
+  r.nmt(co::NmtCommand::start);
+  r.take();
+  const std::uint32_t t2 = co::tpdo_id(2, kNode);
   r.node.set_tpdo_delay_us(300);
   r.sync();
   CHECK(r.take_id(t2).empty());
@@ -735,6 +760,23 @@ TEST_CASE("drive node: TPDOs dropped and delayed", "[sim-drive]") {
   CHECK(r.take_id(t2).empty());
   r.node.elapse_us(1);
   CHECK(r.take_id(t2).size() == 1);
+  CHECK(r.node.counters().tpdo_delayed == 1);
+}
+
+TEST_CASE("drive node: in lock-step elapse_us counts only while no SYNC flows", "[sim-drive]") {
+  Rig r;
+  r.ok(0x1017, 0, 10, 2);
+  r.take();
+  // A runner that calls elapse_us(period) every cycle, SYNC or not: with SYNCs, one heartbeat per 10 SYNCs.
+  for (int i = 0; i < 100; ++i) {
+    r.sync();
+    r.node.elapse_us(1000);
+  }
+  CHECK(r.take_id(0x700U + kNode).size() == 10);
+  CHECK(r.node.now_us() == 100'000U);
+  // Without SYNCs the calls count (the first one after the last SYNC does not).
+  for (int i = 0; i < 101; ++i) r.node.elapse_us(1000);
+  CHECK(r.take_id(0x700U + kNode).size() == 10);
 }
 
 TEST_CASE("drive node: SDO silent, aborts injected, mode 10 refused", "[sim-drive]") {
@@ -828,4 +870,156 @@ TEST_CASE("drive node: frames of others and malformed frames change nothing", "[
   r.sync();
   CHECK(r.node.state() == ds::State::switch_on_disabled);
   CHECK(r.node.counters().rpdo_length_errors == 1);
+}
+
+// ---- The master (hal::cia402::Cia402Drive) against the node, in process ----------------------------------------
+
+namespace {
+
+// The CAN path in lock-step, one control period per cycle: begin_cycle() (SYNC) -> the node (its TPDO) -> the
+// master takes the TPDO -> axis.tick() (RPDO). Before SYNCs flow the node's time runs by the period per cycle, as
+// sim-drive's wall clock does (its heartbeat is what tells the master that NMT start took effect).
+struct CanLoop {
+  sim_hal::LoopbackBus bus{2, 4096};
+  Cia402DriveNode node;
+  hal::cia402::Cia402Drive master;
+  firmware::axis::Axis axis{master};
+
+  static Cia402DriveConfig drive_config(const axis_sim::SimConfig& sc, double x0) {
+    Cia402DriveConfig c;
+    c.node_id = 1;
+    c.plant = sc.plant;
+    c.metres_per_count = sc.encoder_resolution_m;
+    c.initial_position_m = x0;
+    return c;
+  }
+  static hal::cia402::MasterConfig master_config(const axis_sim::SimConfig& sc) {
+    hal::cia402::MasterConfig m;
+    m.drive_node = 1;
+    m.kt = static_cast<float>(sc.plant.Kt);
+    m.metres_per_increment = static_cast<float>(sc.encoder_resolution_m);
+    return m;
+  }
+  CanLoop(const axis_sim::SimConfig& sc, double x0)
+      : node(bus.port(0), drive_config(sc, x0)), master(bus.port(1), master_config(sc)) {
+    node.power_on();
+    master.start();
+  }
+  // The axis ticks only in cycles that began operational (with a SYNC): during the boot the master has no sample,
+  // and the axis faults on invalid feedback.
+  void cycle() {
+    const bool operational = master.boot_phase() == hal::cia402::BootPhase::operational;
+    master.begin_cycle();
+    const auto syncs = node.counters().syncs;
+    node.poll(1000);
+    if (node.counters().syncs == syncs) node.elapse_us(1000);
+    master.poll(1000);
+    if (operational) axis.tick();
+  }
+};
+
+}  // namespace
+
+TEST_CASE("drive node: the CiA 402 master boots it, enables it and closes the loop", "[sim-drive][cia402]") {
+  axis_sim::SimConfig sc;
+  sc.compensator = "proposed-sampled";
+  CanLoop c(sc, 0.010);  // 10 mm from zero at power-on
+  REQUIRE(c.axis.configure(axis_sim::to_axis_params(sc)) == firmware::axis::ParamError::ok);
+  CHECK(c.axis.params().stability.delay_ticks >= 1);
+  // The ENABLE before the first TPDO: the axis waits for the drive, then holds where the drive is.
+  REQUIRE(c.axis.enable());
+  int n = 0;
+  while (c.master.boot_phase() != hal::cia402::BootPhase::operational && n < 3000) {
+    c.cycle();
+    ++n;
+  }
+  INFO("boot phase " << hal::cia402::to_string(c.master.boot_phase()) << " object 0x" << std::hex
+                     << c.master.status().object << " abort 0x" << c.master.status().abort_code);
+  REQUIRE(c.master.boot_phase() == hal::cia402::BootPhase::operational);
+  // The master remapped the node as it wants it.
+  CHECK(c.node.nmt_state() == co::NmtState::operational);
+  CHECK(c.node.mode_display() == 10);
+  CHECK(c.node.heartbeat_ms() == 100);
+  for (int i = 0; i < 50 && c.axis.state() != firmware::axis::AxisState::enabled; ++i) c.cycle();
+  REQUIRE(c.axis.state() == firmware::axis::AxisState::enabled);
+  CHECK(c.node.state() == ds::State::operation_enabled);
+  CHECK(c.axis.telemetry().position_counts == 10000);
+  CHECK(std::abs(c.axis.telemetry().target_counts - 10000) <= 1);
+  // A 1 mm step, settled within a second to a count or two, with the drive's heartbeat and TPDOs all there.
+  c.axis.set_target_counts(11000);
+  for (int i = 0; i < 1000; ++i) c.cycle();
+  CHECK(c.axis.state() == firmware::axis::AxisState::enabled);
+  CHECK(std::abs(c.axis.telemetry().position_counts - 11000) <= 2);
+  CHECK(c.master.counters().feedback_missed == 0);
+  CHECK(c.master.status().fault == hal::DriveFault::none);
+  CHECK(c.node.counters().rpdo_length_errors == 0);
+  CHECK(c.node.counters().tx_heartbeat >= 10);
+
+  // A drive fault: the axis faults with the drive's code; CLEAR_FAULT resets the drive (rising edge of bit 7).
+  c.node.raise_fault(0x2310);
+  for (int i = 0; i < 5; ++i) c.cycle();
+  CHECK(c.axis.state() == firmware::axis::AxisState::fault);
+  CHECK(c.axis.telemetry().drive.error_code == 0x2310);
+  c.axis.clear_fault();
+  for (int i = 0; i < 100 && c.node.state() == ds::State::fault; ++i) c.cycle();
+  CHECK(c.node.state() == ds::State::switch_on_disabled);
+  CHECK(c.node.error_code() == 0);
+}
+
+TEST_CASE("drive node: over the CAN path the trajectory is the in-process one with one tick of delay",
+          "[sim-drive][cia402]") {
+  axis_sim::SimConfig sc;
+  sc.compensator = "proposed-sampled";
+  sc.drive_delay_ticks = 1;
+  const firmware::axis::AxisParams ap = axis_sim::to_axis_params(sc);
+  constexpr int kTicks = 1500;
+  constexpr std::int32_t kTarget = 1000;
+
+  // Over CAN: boot, enable, the first enabled tick holds; then the step.
+  CanLoop c(sc, 0.0);
+  REQUIRE(c.axis.configure(ap) == firmware::axis::ParamError::ok);
+  for (int i = 0; i < 3000 && c.master.boot_phase() != hal::cia402::BootPhase::operational; ++i) c.cycle();
+  REQUIRE(c.master.boot_phase() == hal::cia402::BootPhase::operational);
+  REQUIRE(c.axis.enable());
+  for (int i = 0; i < 50 && c.axis.state() != firmware::axis::AxisState::enabled; ++i) c.cycle();
+  REQUIRE(c.axis.state() == firmware::axis::AxisState::enabled);
+  c.axis.set_target_counts(kTarget);
+  std::vector<std::int32_t> can;
+  for (int i = 0; i < kTicks; ++i) {
+    c.cycle();
+    can.push_back(c.axis.telemetry().position_counts);
+  }
+
+  // In process: SimDrive with delay_ticks = 1 (the command of tick k acts over [t_k+1, t_k+2)).
+  sim_hal::Plant plant(sc.plant);
+  plant.reset(0.0);
+  sim_hal::SimDriveParams dp;
+  dp.metres_per_count = sc.encoder_resolution_m;
+  dp.torque_limit = sc.torque_limit;
+  dp.delay_ticks = 1;
+  sim_hal::SimDrive drive(plant, dp);
+  firmware::axis::Axis axis(drive);
+  REQUIRE(axis.configure(ap) == firmware::axis::ParamError::ok);
+  REQUIRE(axis.enable());
+  axis.tick();  // the holding tick
+  drive.advance(1e-3);
+  axis.set_target_counts(kTarget);
+  std::vector<std::int32_t> local;
+  for (int i = 0; i < kTicks; ++i) {
+    axis.tick();
+    local.push_back(axis.telemetry().position_counts);
+    drive.advance(1e-3);
+  }
+
+  int worst = 0, worst_at = 0;
+  for (int i = 0; i < kTicks; ++i) {
+    if (std::abs(can[i] - local[i]) > worst) {
+      worst = std::abs(can[i] - local[i]);
+      worst_at = i;
+    }
+  }
+  INFO("largest difference " << worst << " counts at tick " << worst_at << " (CAN " << can[worst_at] << ", in process "
+                             << local[worst_at] << ")");
+  CHECK(worst <= 1);
+  CHECK(std::abs(can.back() - kTarget) <= 2);
 }

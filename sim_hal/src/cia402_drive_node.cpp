@@ -106,6 +106,7 @@ void Cia402DriveNode::power_on() noexcept {
   now_us_ = 0;
   last_sync_us_ = 0;
   synced_once_ = false;
+  sync_since_elapse_ = false;
   last_sync_ = SyncSample{};
   boot();
 }
@@ -259,7 +260,10 @@ void Cia402DriveNode::handle(const hal::CanFrame& f) noexcept {
 
 void Cia402DriveNode::elapse_us(std::uint32_t us) noexcept {
   if (!powered_) return;
-  advance_time(us);
+  // Lock-step: SYNCs are the time base; caller time counts only while they do not flow.
+  const bool ignore = config_.time_base == TimeBase::sync_count && sync_since_elapse_;
+  sync_since_elapse_ = false;
+  if (!ignore) advance_time(us);
   service_event_tpdos();
 }
 
@@ -298,6 +302,7 @@ void Cia402DriveNode::send_emcy(std::uint16_t code) noexcept {
 void Cia402DriveNode::on_sync() noexcept {
   counters_.rx_sync++;
   counters_.syncs++;
+  sync_since_elapse_ = true;
   const double period_s = static_cast<double>(config_.period_us) * 1e-6;
   double dt_s = period_s;
   if (config_.time_base == TimeBase::sync_count) {

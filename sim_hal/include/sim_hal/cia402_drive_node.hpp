@@ -37,7 +37,8 @@ namespace sim_hal {
 // Where the node's time comes from (heartbeat, TPDO delays in us, and in caller mode the plant's step).
 enum class TimeBase : std::uint8_t {
   // Lock-step: every SYNC advances the node's time and the plant by exactly period_us (deterministic). elapse_us()
-  // also advances the node's time (not the plant), for the heartbeat before SYNCs flow.
+  // also advances the node's time (not the plant), for the heartbeat before SYNCs flow, but only while they do not:
+  // a call is ignored when a SYNC came since the previous call (so a runner may call it every cycle).
   sync_count = 0,
   // Real time: only elapse_us() advances the node's time (the caller passes its clock); a SYNC advances the plant by
   // the node time since the previous SYNC, clamped to [0, max_sync_gap_periods * period] (the first SYNC: one
@@ -261,6 +262,7 @@ class Cia402DriveNode {
   std::uint64_t now_us_ = 0;
   std::uint64_t last_sync_us_ = 0;
   bool synced_once_ = false;
+  bool sync_since_elapse_ = false;
 
   // Application (CiA 402).
   hal::cia402::State state_ = hal::cia402::State::switch_on_disabled;
