@@ -312,7 +312,11 @@ void Cia402Drive::on_heartbeat(co::NmtState s) noexcept {
       }
       break;
     case BootPhase::configuring:
-      if (s == co::NmtState::boot_up) latch(hal::DriveFault::state_lost, 0, 0, 0, true);  // it reset itself
+      // A second boot-up before the first response: the first one was the drive's power-on message, still queued
+      // when start() ran (this one answers our reset). Nothing is configured yet, so this is harmless; a drive that
+      // really reset after taking our first request does not answer it, and that ends in the SDO timeout. Later, a
+      // boot-up means the drive reset itself and lost what was configured.
+      if (s == co::NmtState::boot_up && step_ > 0) latch(hal::DriveFault::state_lost, 0, 0, 0, true);
       break;
     case BootPhase::starting:
       if (s == co::NmtState::operational) {
