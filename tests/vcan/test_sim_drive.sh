@@ -3,8 +3,8 @@
 # 0x1000 (585#43 00 10 00 92 01 02 00) and a write of 0x1017 (585#60 ...), an abort for an unknown object
 # (0x06020000), NMT start and the operational heartbeat (705#05), a SYNC answered by the default TPDO2 (statusword
 # 0x0240 + position 0), the stdin commands `sdo silent` (no answer), `fault 0x2310` (EMCY 085#1023 03 ...), `status`
-# and `quit` (exit status 0, --stats-json written). Node 5, real time. Environment: AXIS_IFACE, AXIS_BIN_DIR
-# (tests/vcan/CMakeLists.txt).
+# and `quit` (exit status 0, --stats-json written), node 5 in real time; then node 6 in lock-step with
+# --fault-after-syncs and --log. Environment: AXIS_IFACE, AXIS_BIN_DIR (tests/vcan/CMakeLists.txt).
 set -uo pipefail
 iface=${AXIS_IFACE:?run through ctest}
 bin=${AXIS_BIN_DIR:?run through ctest}
@@ -19,7 +19,7 @@ fail() {
 work=$(mktemp -d)
 cleanup() {
   exec 3>&- 2> /dev/null
-  kill "${drive_pid:-}" "${dump_pid:-}" 2> /dev/null
+  kill "${drive_pid:-}" "${dump_pid:-}" "${dump6_pid:-}" 2> /dev/null
   wait 2> /dev/null
   rm -rf "$work"
 }
@@ -78,11 +78,39 @@ drive_pid=
 grep -q '"syncs": 1,' "$work/stats.json" || fail "stats: $(cat "$work/stats.json")"
 grep -q '"emcy": 1,' "$work/stats.json" || fail "stats: $(cat "$work/stats.json")"
 
+# Lock-step with a fault from the command line: node 6 faults after its 2nd SYNC (EMCY 0x7500, error register 0x01), so
+# the TPDO2 of the 3rd SYNC shows statusword 0x0208; the --log CSV has one line per SYNC.
+candump -L "$iface,706:7FF,086:7FF,286:7FF" > "$work/dump6" &
+dump6_pid=$!
+sleep 0.3
+"$bin/sim-drive" --iface "$iface" --node 6 --lockstep --quiet --fault-after-syncs 2 --fault-code 0x7500 \
+  --log "$work/log.csv" < /dev/null &
+drive_pid=$!
+wait_for ' 706#00$' "$work/dump6" || fail "lock-step: no boot-up message 706#00"
+cansend "$iface" 000#0106 || fail "cansend NMT start node 6"
+sleep 0.2
+for _ in 1 2 3; do
+  cansend "$iface" 080# || fail "cansend SYNC"
+  sleep 0.05
+done
+wait_for ' 086#0075010000000000$' "$work/dump6" || fail "lock-step: no EMCY 0x7500 after the 2nd SYNC: $(cat "$work/dump6")"
+wait_for ' 286#080200000000$' "$work/dump6" || fail "lock-step: the 3rd TPDO2 does not show the fault: $(cat "$work/dump6")"
+(($(grep -c ' 286#' "$work/dump6") == 3)) || fail "lock-step: not one TPDO2 per SYNC: $(cat "$work/dump6")"
+kill "$drive_pid"
+wait "$drive_pid"
+rc=$?
+drive_pid=
+kill "$dump6_pid" 2> /dev/null
+((rc == 0)) || fail "sim-drive --lockstep exited with $rc on SIGTERM"
+[[ $(head -1 "$work/log.csv") == "sync,position_counts,velocity_counts_per_s,applied_force_N,statusword" ]] ||
+  fail "log header: $(head -1 "$work/log.csv")"
+[[ $(sed -n 4p "$work/log.csv") == "3,0,0,0,520" ]] || fail "log line of SYNC 3: $(cat "$work/log.csv")"
+
 # Exit status 4 and the interface error text for an interface that does not exist.
 "$bin/sim-drive" --iface nosuchcan0 --quiet 2> "$work/err" < /dev/null
 rc=$?
 ((rc == 4)) || fail "sim-drive on a missing interface exited with $rc, not 4"
 grep -q "no network interface named 'nosuchcan0'" "$work/err" || fail "error text: $(cat "$work/err")"
 
-echo "ok: sim-drive booted, answered SDOs, heartbeats, a TPDO per SYNC, stdin fault injection"
+echo "ok: sim-drive booted, answered SDOs, heartbeats, a TPDO per SYNC, stdin fault injection, lock-step with --fault-after-syncs and --log"
 echo "sim-drive: $(tr -d '\n' < "$work/stats.json")"
