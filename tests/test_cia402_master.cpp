@@ -748,9 +748,17 @@ TEST_CASE("cia402 master: heartbeat lost within the consumer time + 1 tick", "[c
   for (int i = 0; i < 20; ++i) rig.tick();
   CHECK(rig.master.status().fault == DriveFault::heartbeat_lost);
   rig.drive.heartbeat = true;
+  rig.drive.position = 4321;
   rig.master.reset_fault();
   CHECK(rig.master.status().state == DriveState::not_ready);
+  // While it boots again the last sample is held (valid: the drive had one), never a miss.
+  const auto missed = rig.master.counters().feedback_missed;
+  const hal::Feedback held = rig.master.read_feedback();
+  CHECK(held.valid);
+  CHECK_FALSE(held.velocity_valid);
+  CHECK(rig.master.counters().feedback_missed == missed);
   CHECK(rig.ticks_until([&] { return rig.master.status().state == DriveState::disabled; }, 50) > 0);
+  CHECK(rig.tick().position_counts == 4321);
 }
 
 TEST_CASE("cia402 master: a missing TPDO is acted on within max_missed_feedback ticks", "[cia402]") {

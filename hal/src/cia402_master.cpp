@@ -149,8 +149,12 @@ void Cia402Drive::build_steps() noexcept {
 
 void Cia402Drive::start() noexcept {
   const bool want = want_enabled_;
+  const hal::Feedback last = last_;
+  const bool has_sample = has_sample_;
   reset_runtime();
   want_enabled_ = want;
+  last_ = last;  // the drive's last known position survives a reboot (read_feedback() holds it meanwhile)
+  has_sample_ = has_sample;
   sdo_ticks_ = ticks_for_ms(config_.sdo_timeout_ms);
   boot_ticks_ = ticks_for_ms(config_.boot_timeout_ms);
   enable_ticks_ = ticks_for_ms(config_.enable_timeout_ms);
@@ -504,8 +508,10 @@ bool Cia402Drive::feedback_ready() const noexcept {
 
 hal::Feedback Cia402Drive::read_feedback() noexcept {
   if (phase_ != BootPhase::operational) {
+    // Booting (also again after reset_fault): the last sample held, valid only if there ever was one.
     hal::Feedback fb = last_;
-    fb.valid = false;  // no sample until the PDOs run
+    fb.valid = has_sample_;
+    fb.velocity_valid = false;
     return fb;
   }
   if (!cycle_active_) {  // operational, but no SYNC sent yet

@@ -109,8 +109,9 @@ class Cia402Drive final : public hal::Drive {
   [[nodiscard]] bool feedback_ready() const noexcept;
 
   // hal::Drive
-  // Before the boot is operational there is no sample: valid = false (no miss is counted). Once operational: this
-  // cycle's TPDO1, else (a miss) the last sample until max_missed_feedback consecutive misses, then feedback_timeout.
+  // Once operational: this cycle's TPDO1, else (a miss) the last sample until max_missed_feedback consecutive misses,
+  // then feedback_timeout and valid = false. While not operational (booting, also again after reset_fault) no miss
+  // is counted and the last sample is held, valid only if there ever was one (before the first TPDO: valid = false).
   hal::Feedback read_feedback() noexcept override;
   // One RPDO per cycle (the first call after begin_cycle(); later calls in the same cycle are ignored), only when
   // operational. The torque is 0 unless the drive is enabled.
