@@ -125,3 +125,24 @@ TEST_CASE("axis: the certificate is computed for at least the backend's transpor
   Axis a0(d0);
   CHECK(a0.configure(p) == ParamError::ok);
 }
+
+TEST_CASE("axis: no sample while the drive boots is not a fault; an enable waits for the boot", "[axis][drive]") {
+  StagedDrive d;
+  d.st.state = hal::DriveState::not_ready;
+  d.fb.valid = false;
+  Axis a(d);
+  a.tick();
+  CHECK(a.state() == AxisState::disabled);
+  REQUIRE(a.enable());
+  for (int i = 0; i < 5; ++i) a.tick();
+  CHECK(a.state() == AxisState::enabling);
+  CHECK(d.last == 0.0F);
+  d.st.state = hal::DriveState::enabled;  // booted and enabled: the first sample
+  d.fb = {12'345, 0.0F, false, true};
+  a.tick();
+  CHECK(a.state() == AxisState::enabled);
+  CHECK(a.telemetry().target_counts == 12'345);
+  d.fb.valid = false;  // a drive that is running and has no sample: a fault
+  a.tick();
+  CHECK(a.fault() == Fault::feedback_invalid);
+}

@@ -198,6 +198,15 @@ void BasicAxis<N>::tick() noexcept {
     if (fb.valid) telemetry_.position_counts = fb.position_counts;
     return;
   }
+  // A drive that is still booting has no sample yet: wait (an enable() waits with it), commanding 0.
+  const bool booting = ds.state == hal::DriveState::not_ready &&
+                       (state_ == AxisState::disabled || state_ == AxisState::enabling || state_ == AxisState::fault);
+  if (!fb.valid && booting) {
+    drive_.command_torque(0.0F);
+    estimator_.reset();
+    telemetry_.law = {};
+    return;
+  }
   if (!fb.valid) {
     if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::feedback_invalid);
     enter_fault(Fault::feedback_invalid);

@@ -239,13 +239,13 @@ void AxisNode::tick() noexcept {
 }
 
 void AxisNode::send_status() noexcept {
-  send(protocol::encode_status(node_, status()));
-  send(protocol::encode_motion(node_, motion()));
-  if (axis_.state() == axis::AxisState::fault) {  // the drive's detail repeated while faulted
+  if (axis_.state() == axis::AxisState::fault) {  // the drive's detail repeated while faulted, before the pair
     drive_sent_ = axis_.telemetry().drive;
     drive_sent_valid_ = true;
     send(protocol::encode_drive_status(node_, drive_sent_));
   }
+  send(protocol::encode_status(node_, status()));
+  send(protocol::encode_motion(node_, motion()));
   suppressed_since_status_ = false;
 }
 

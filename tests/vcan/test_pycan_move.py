@@ -3,7 +3,7 @@ protocol's replies checked frame by frame: ACK, PARAM_VALUE, ERROR, STATUS, MOTI
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "lib"))
 from axis_can import *  # noqa: E402,F403
 
 ax = Axisd(node=1, lockstep=True)

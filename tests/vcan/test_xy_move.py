@@ -6,7 +6,7 @@ import subprocess
 import sys
 import threading
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "lib"))
 from axis_can import *  # noqa: E402,F403
 
 X_M, Y_M = 0.004, 0.002  # 4000 and 2000 counts

@@ -1,20 +1,27 @@
-// axisd: the axis firmware's Linux build. One AxisNode (the firmware's tick and the CAN setpoint protocol) against
-// the simulated plant in process, on a SocketCAN interface, in real time or in lock-step. See `axisd --help`.
+// axisd: the axis firmware's Linux build. One AxisNode (the firmware's tick and the CAN setpoint protocol) on a
+// SocketCAN interface, in real time or in lock-step, against a drive backend: the simulated plant in process, or a
+// CiA 402 drive on its own CAN interface (hal/cia402). See `axisd --help` and docs/cia402.md.
 #include <sched.h>
 #include <sys/mman.h>
 
 #include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
 
 #include "firmware/axis/axis.hpp"
+#include "firmware/axis/shipped.hpp"
 #include "firmware/node/axis_node.hpp"
+#include "hal/cia402/master.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
 #include "options.hpp"
-#include "sim_config.hpp"
+#include "sim_hal/loopback_can.hpp"
 #include "sim_hal/plant.hpp"
 #include "sim_hal/sim_drive.hpp"
 #include "stats.hpp"
@@ -51,36 +58,102 @@ void try_realtime(bool quiet) {
   }
 }
 
-struct Sim {
-  sim_hal::Plant& plant;
-  sim_hal::SimDrive& drive;
+// The drive backend behind the node: the simulated plant in process, or a CiA 402 drive on its own CAN bus.
+struct Backend {
+  sim_hal::SimDrive* sim = nullptr;
+  hal::cia402::Cia402Drive* master = nullptr;
+  hal::socketcan::SocketCanBus* drive_bus = nullptr;
+  std::int64_t tpdo_window_ns = 500'000;
+};
+
+struct Runner {
   firmware::node::AxisNode& node;
+  Backend& backend;
   axisd::Stats& stats;
   double period_s;
 };
 
-// One control period: the node's tick (profile, law, command), then the plant over the period with that command.
-void run_tick(Sim& s) {
-  s.node.tick();
-  s.drive.advance(s.period_s);
+constexpr int kDrivePollFrames = 32;
+
+// cia402: waits (up to window_ns) until this cycle's TPDO(s) arrived.
+void wait_feedback(Backend& b, std::int64_t window_ns) {
+  const std::int64_t until = now_ns(CLOCK_MONOTONIC) + window_ns;
+  b.master->poll(kDrivePollFrames);
+  while (!b.master->feedback_ready() && g_stop == 0) {
+    const std::int64_t left = until - now_ns(CLOCK_MONOTONIC);
+    if (left <= 0) break;
+    (void)b.drive_bus->wait_readable(left);
+    b.master->poll(kDrivePollFrames);
+  }
 }
 
-void run_lockstep(Sim& s, hal::socketcan::SocketCanBus& bus, int budget) {
-  const auto period_ns = static_cast<std::int64_t>(s.period_s * 1e9);
+// One control period. sim: the node's tick (profile, law, command), then the plant over the period with that command.
+// cia402: SYNC -> the drive's TPDO(s) -> the node's tick -> RPDO (sent by the tick's command_torque); the drive
+// applies it at the next SYNC (docs/cia402.md: one tick of transport delay, in the certificate).
+void run_tick(Runner& r, std::int64_t window_ns) {
+  Backend& b = r.backend;
+  if (b.master != nullptr) {
+    b.master->poll(kDrivePollFrames);
+    b.master->begin_cycle();
+    if (b.master->boot_phase() == hal::cia402::BootPhase::operational) wait_feedback(b, window_ns);
+    r.node.tick();
+    return;
+  }
+  r.node.tick();
+  b.sim->advance(r.period_s);
+}
+
+// cia402: the boot (NMT, SDO configuration, NMT start) before the first tick, in real time in both modes: it has no
+// plant time, and a lock-step drive advances only on SYNCs, which the master sends only once operational.
+void boot_drive(Backend& b, double period_s, bool quiet) {
+  if (b.master == nullptr) return;
+  const auto period_ns = static_cast<std::int64_t>(period_s * 1e9);
+  b.master->start();
+  std::int64_t next = now_ns(CLOCK_MONOTONIC) + period_ns;
   while (g_stop == 0) {
-    const auto r = s.node.poll(budget);
-    if (r.sync_ticks > 0) {
-      // Frames that arrive during the burst wait in the queue: the order on the bus alone decides the outcome.
-      for (std::uint16_t i = 0; i < r.sync_ticks; ++i) {
-        run_tick(s);
-        const auto m = s.node.take_move_applied();
-        if (m.valid) s.stats.move(static_cast<std::int64_t>(m.tick - m.frame_tick) * period_ns);
-        s.stats.tick(0, period_ns);
-      }
-      s.node.send_status();
+    b.master->poll(kDrivePollFrames);
+    const auto phase = b.master->boot_phase();
+    if (phase == hal::cia402::BootPhase::operational || phase == hal::cia402::BootPhase::failed) break;
+    const std::int64_t now = now_ns(CLOCK_MONOTONIC);
+    if (now >= next) {
+      b.master->begin_cycle();  // time for the master's timeouts; no SYNC before it is operational
+      next += period_ns;
       continue;
     }
-    if (r.frames == 0) (void)bus.wait_readable(100'000'000);  // wake now and then to see signals
+    (void)b.drive_bus->wait_readable(next - now);
+  }
+  if (quiet) return;
+  const hal::DriveStatus st = b.master->status();
+  if (b.master->boot_phase() == hal::cia402::BootPhase::operational) {
+    std::fprintf(stderr, "axisd: drive node %u operational (rated torque %u m, polarity 0x%02X)\n",
+                 b.master->config().drive_node, b.master->rated_torque_milli(), b.master->polarity());
+  } else {
+    std::fprintf(stderr, "axisd: drive boot failed: %s, object 0x%04X:%02X, abort code 0x%08X (%s)\n",
+                 hal::to_string(st.fault), st.object >> 8, st.object & 0xFFU, st.abort_code,
+                 hal::canopen::abort_text(st.abort_code));
+  }
+}
+
+// Lock-step: a cia402 drive's TPDO is waited for up to this long (a slow VM), then counted as missed.
+constexpr std::int64_t kLockstepFeedbackWaitNs = 2'000'000'000;
+
+void run_lockstep(Runner& r, hal::socketcan::SocketCanBus& bus, int budget) {
+  const auto period_ns = static_cast<std::int64_t>(r.period_s * 1e9);
+  while (g_stop == 0) {
+    const auto p = r.node.poll(budget);
+    if (p.sync_ticks > 0) {
+      // Frames that arrive during the burst wait in the queue: the order on the bus alone decides the outcome.
+      for (std::uint16_t i = 0; i < p.sync_ticks; ++i) {
+        run_tick(r, kLockstepFeedbackWaitNs);
+        const auto m = r.node.take_move_applied();
+        if (m.valid) r.stats.move(static_cast<std::int64_t>(m.tick - m.frame_tick) * period_ns);
+        r.stats.tick(0, period_ns);
+      }
+      r.node.send_status();
+      continue;
+    }
+    if (r.backend.master != nullptr) r.backend.master->poll(kDrivePollFrames);  // heartbeats, EMCY between SYNCs
+    if (p.frames == 0) (void)bus.wait_readable(r.backend.master != nullptr ? 1'000'000 : 100'000'000);
   }
 }
 
@@ -105,8 +178,8 @@ int poll_until(firmware::node::AxisNode& node, int budget, std::int64_t until_ns
 // period (so that a setpoint received during the sleep is used by this very tick, and a flood cannot delay the
 // tick by more than that), after it until 70 % of the period. Frames beyond either bound wait in the socket's
 // queue (or, when that overflows, are dropped by the kernel and counted): a flood costs frames, never the tick.
-void run_realtime(Sim& s, int budget, double duration_s) {
-  const auto period_ns = static_cast<std::int64_t>(s.period_s * 1e9);
+void run_realtime(Runner& r, int budget, double duration_s) {
+  const auto period_ns = static_cast<std::int64_t>(r.period_s * 1e9);
   const std::int64_t start = now_ns(CLOCK_MONOTONIC);
   const std::int64_t end = duration_s > 0.0 ? start + static_cast<std::int64_t>(duration_s * 1e9) : 0;
   std::int64_t deadline = start + period_ns;
@@ -117,19 +190,43 @@ void run_realtime(Sim& s, int budget, double duration_s) {
     const std::int64_t woke = now_ns(CLOCK_MONOTONIC);
     const std::int64_t woke_rt = now_ns(CLOCK_REALTIME);
     bool left = false;
-    const int before = poll_until(s.node, budget, woke + period_ns / 5, left);
-    run_tick(s);
-    const auto m = s.node.take_move_applied();
-    if (m.valid && m.frame_timestamp_ns > 0) s.stats.move(woke_rt - static_cast<std::int64_t>(m.frame_timestamp_ns));
-    if (left) (void)poll_until(s.node, budget - before, deadline + period_ns * 7 / 10, left);
-    if (left) s.stats.budget_used_up();
-    s.stats.tick(woke - deadline, period_ns);
+    const int before = poll_until(r.node, budget, woke + period_ns / 5, left);
+    run_tick(r, r.backend.tpdo_window_ns);
+    const auto m = r.node.take_move_applied();
+    if (m.valid && m.frame_timestamp_ns > 0) r.stats.move(woke_rt - static_cast<std::int64_t>(m.frame_timestamp_ns));
+    if (left) (void)poll_until(r.node, budget - before, deadline + period_ns * 7 / 10, left);
+    if (left) r.stats.budget_used_up();
+    if (r.backend.master != nullptr) r.backend.master->poll(kDrivePollFrames);
+    r.stats.tick(woke - deadline, period_ns);
+    if (now_ns(CLOCK_MONOTONIC) > deadline + period_ns) r.stats.overrun();  // this period's work ran into the next
     deadline += period_ns;
     if (now_ns(CLOCK_MONOTONIC) > deadline + period_ns) {  // fell behind by more than a period: restart the schedule
       deadline = now_ns(CLOCK_MONOTONIC) + period_ns;
-      s.stats.resynced();
+      r.stats.resynced();
     }
   }
+}
+
+std::string drive_json(const Backend& b) {
+  char buf[1024];
+  if (b.master == nullptr) {
+    std::snprintf(buf, sizeof buf, "{\"kind\": \"sim\", \"delay_ticks\": %d}", b.sim->transport_delay_ticks());
+    return buf;
+  }
+  const auto& c = b.master->counters();
+  const hal::DriveStatus st = b.master->status();
+  const hal::CanCounters bc = b.drive_bus->counters();
+  std::snprintf(buf, sizeof buf,
+                "{\"kind\": \"cia402\", \"node\": %u, \"boot\": \"%s\", \"state\": \"%s\", \"fault\": \"%s\", "
+                "\"error_code\": %u, \"object\": %u, \"abort_code\": %u, \"cia402_state\": \"%s\", "
+                "\"syncs\": %u, \"tpdos\": %u, \"rpdos\": %u, \"feedback_missed\": %u, \"emcys\": %u, "
+                "\"heartbeats\": %u, \"sdo_requests\": %u, \"tx_failed\": %u, "
+                "\"bus_rx_frames\": %u, \"bus_tx_frames\": %u, \"bus_rx_dropped\": %u}",
+                b.master->config().drive_node, hal::cia402::to_string(b.master->boot_phase()), hal::to_string(st.state),
+                hal::to_string(st.fault), st.error_code, st.object, st.abort_code,
+                hal::cia402::to_string(b.master->drive_state()), c.syncs, c.tpdos, c.rpdos, c.feedback_missed, c.emcys,
+                c.heartbeats, c.sdo_requests, c.tx_failed, bc.rx_frames, bc.tx_frames, bc.rx_dropped);
+  return buf;
 }
 
 }  // namespace
@@ -147,24 +244,75 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  hal::socketcan::SocketCanOptions can_options;
-  can_options.receive_buffer_bytes = o.rx_buffer_bytes;
-  auto opened = hal::socketcan::SocketCanBus::open(o.iface, can_options);
-  if (!opened) {
-    std::fprintf(stderr, "axisd: %s\n", opened.error.c_str());
-    return 4;
+  // The setpoint bus: a CAN interface, or none (benchmarks of the loop's timing: an in-process bus, no host).
+  std::unique_ptr<hal::socketcan::SocketCanBus> socket_bus;
+  std::optional<sim_hal::LoopbackBus> no_bus;
+  hal::CanBus* host_bus = nullptr;
+  if (o.iface == "none") {
+    no_bus.emplace(1, 16);
+    host_bus = &no_bus->port(0);
+  } else {
+    hal::socketcan::SocketCanOptions can_options;
+    can_options.receive_buffer_bytes = o.rx_buffer_bytes;
+    auto opened = hal::socketcan::SocketCanBus::open(o.iface, can_options);
+    if (!opened) {
+      std::fprintf(stderr, "axisd: %s\n", opened.error.c_str());
+      return 4;
+    }
+    socket_bus = std::move(opened.bus);
+    host_bus = socket_bus.get();
   }
-  auto& bus = *opened.bus;
+  hal::CanBus& bus = *host_bus;
 
-  // The simulated plant and the firmware's parameters: axis-sim's defaults (the paper's plant and gains, the
-  // shipped proposed-sampled tuning), so that axisd and axis-sim agree.
-  axis_sim::SimConfig sc;
-  sc.compensator = o.compensator;
-  const firmware::axis::AxisParams ap = axis_sim::to_axis_params(sc);
-  sim_hal::Plant plant(sc.plant);
-  plant.reset(o.initial_position_m);
-  sim_hal::SimDrive drive(plant, {sc.encoder_resolution_m, sc.torque_limit, false});
-  firmware::axis::Axis axis(drive);
+  // The shipped parameters (firmware/axis/shipped.hpp: the paper's gains, the proposed-sampled tuning), which
+  // axis-sim's defaults reproduce. The certificate takes the drive's transport delay (Axis::configure).
+  firmware::control::CompensatorKind kind{};
+  (void)firmware::axis::compensator_from_name(o.compensator.c_str(), kind);  // checked by the option parser
+  const firmware::axis::AxisParams ap = firmware::axis::shipped_params(kind);
+  const double period_s = 1.0 / ap.control_rate_hz;
+
+  Backend backend;
+  std::optional<sim_hal::Plant> plant;
+  std::optional<sim_hal::SimDrive> sim;
+  std::unique_ptr<hal::socketcan::SocketCanBus> drive_bus;
+  std::optional<hal::cia402::Cia402Drive> master;
+  hal::Drive* drive = nullptr;
+  if (o.drive == "sim") {
+    plant.emplace(sim_hal::PlantParams{});  // the paper's plant (sim_hal/plant.hpp), as axis-sim's default
+    plant->reset(o.initial_position_m);
+    sim_hal::SimDriveParams dp;
+    dp.metres_per_count = ap.metres_per_count;
+    dp.torque_limit = ap.torque_limit;
+    dp.delay_ticks = o.drive_delay_ticks;
+    sim.emplace(*plant, dp);
+    backend.sim = &*sim;
+    drive = &*sim;
+  } else {
+    hal::socketcan::SocketCanOptions drive_options;
+    auto dopen = hal::socketcan::SocketCanBus::open(o.drive_iface, drive_options);
+    if (!dopen) {
+      std::fprintf(stderr, "axisd: drive interface: %s\n", dopen.error.c_str());
+      return 4;
+    }
+    drive_bus = std::move(dopen.bus);
+    hal::cia402::MasterConfig mc;
+    mc.drive_node = static_cast<std::uint8_t>(o.drive_node);
+    mc.velocity_tpdo = o.drive_velocity_tpdo;
+    mc.drive_heartbeat_ms = static_cast<std::uint16_t>(o.drive_heartbeat_ms);
+    mc.consumer_heartbeat_ms = static_cast<std::uint16_t>(o.drive_consumer_ms);
+    mc.period_us = static_cast<std::uint32_t>(std::lround(period_s * 1e6));
+    mc.reaction = o.drive_reaction == "quick-stop" ? hal::cia402::FaultReaction::quick_stop
+                                                   : hal::cia402::FaultReaction::zero_torque;
+    mc.metres_per_increment = ap.metres_per_count;
+    mc.kt = ap.plant.Kt;
+    master.emplace(*drive_bus, mc);
+    backend.master = &*master;
+    backend.drive_bus = &*drive_bus;
+    backend.tpdo_window_ns = static_cast<std::int64_t>(o.tpdo_window_us) * 1000;
+    drive = &*master;
+  }
+
+  firmware::axis::Axis axis(*drive);
   firmware::node::AxisNode node(axis, bus, static_cast<std::uint8_t>(o.node));
   firmware::protocol::NodeConfig nc;
   nc.axis = ap;
@@ -181,28 +329,32 @@ int main(int argc, char** argv) {
       {firmware::protocol::can_id(firmware::protocol::kBroadcastNode, firmware::protocol::kSyncCommand), 0x7FFU,
        false}};
   (void)bus.set_filters(filters, 2);
-  axis.tick();  // a first feedback sample, so that the first status reports the real position
-  drive.advance(1.0 / ap.control_rate_hz);
+  if (backend.sim != nullptr) {
+    axis.tick();  // a first feedback sample, so that the first status reports the real position
+    backend.sim->advance(period_s);
+  }
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (!o.lockstep && o.realtime_priority) try_realtime(o.quiet);
   if (!o.quiet) {
-    std::fprintf(stderr, "axisd: node %d on %s, %s, %g Hz, compensator %s\n", o.node, o.iface.c_str(),
+    std::fprintf(stderr, "axisd: node %d on %s, %s, %g Hz, compensator %s, drive %s%s%s\n", o.node, o.iface.c_str(),
                  o.lockstep ? "lock-step (SYNC frames advance time)" : "real time", ap.control_rate_hz,
-                 o.compensator.c_str());
+                 o.compensator.c_str(), o.drive.c_str(), o.drive == "cia402" ? " on " : "",
+                 o.drive == "cia402" ? o.drive_iface.c_str() : "");
   }
+  boot_drive(backend, period_s, o.quiet);
 
   axisd::Stats stats;
-  Sim sim{plant, drive, node, stats, 1.0 / ap.control_rate_hz};
+  Runner runner{node, backend, stats, period_s};
   if (o.lockstep) {
-    run_lockstep(sim, bus, o.poll_budget);
+    run_lockstep(runner, *socket_bus, o.poll_budget);
   } else {
-    run_realtime(sim, o.poll_budget, o.duration_s);
+    run_realtime(runner, o.poll_budget, o.duration_s);
   }
 
   if (!o.stats_json.empty()) {
-    std::ofstream(o.stats_json) << stats.json(node, bus.counters(), o.lockstep, sim.period_s);
+    std::ofstream(o.stats_json) << stats.json(node, bus.counters(), o.lockstep, period_s, drive_json(backend));
   }
   return 0;
 }

@@ -29,11 +29,14 @@ void print_help() {
       "usage: axisd [OPTIONS]\n"
       "\n"
       "The axis firmware's Linux build: one axis (the firmware's tick, the CAN setpoint protocol of\n"
-      "docs/protocol.md) at 1 kHz against the simulated plant (the paper's, with stick-slip friction) in process,\n"
-      "taking setpoints from a CAN interface. Stop it with SIGINT or SIGTERM (exit status 0).\n"
+      "docs/protocol.md) at 1 kHz with the shipped parameters, taking setpoints from a CAN interface, and driving\n"
+      "either the simulated plant in process (--drive sim) or a CiA 402 servo drive in cyclic synchronous torque\n"
+      "mode on its own CAN interface (--drive cia402; docs/cia402.md; tools/sim-drive is a simulated one).\n"
+      "Stop it with SIGINT or SIGTERM (exit status 0).\n"
       "\n"
       "options:\n"
-      "  --iface IFACE          CAN interface [default %s]\n"
+      "  --iface IFACE          CAN interface of the setpoint protocol; none: no bus at all (real time only, for\n"
+      "                         benchmarks of the loop's timing: bench/rt_bench.py) [default %s]\n"
       "  --node N               node id, 1..63 [default %d]\n"
       "  --lockstep             deterministic lock-step: time advances only by broadcast SYNC frames (id 0x001,\n"
       "                         DLC 0: one tick, DLC 2: uint16 ticks); after each SYNC's ticks the node sends one\n"
@@ -45,7 +48,20 @@ void print_help() {
       "  --rx-buffer BYTES      the CAN socket's receive buffer (SO_RCVBUF; the kernel doubles it, capped by\n"
       "                         net.core.rmem_max): frames beyond the budget wait there [default: the kernel's]\n"
       "  --compensator K        none | conventional | kubo | proposed | proposed-sampled [default %s]\n"
-      "  --initial-position M   the plant's position at start, m [default 0]\n"
+      "  --initial-position M   sim: the plant's position at start, m [default 0]\n"
+      "  --drive KIND           sim | cia402 [default %s]\n"
+      "  --drive-delay-ticks N  sim: transport delay of the simulated drive, 0..8 ticks (1 models the CAN path of\n"
+      "                         a CiA 402 drive; the stability certificate takes it) [default %d]\n"
+      "  --drive-iface IFACE    cia402: the drive's CAN interface; must differ from --iface (the setpoint\n"
+      "                         protocol's ids overlap CANopen's, docs/cia402.md) [default %s]\n"
+      "  --drive-node N         cia402: the drive's CANopen node id, 1..127 [default %d]\n"
+      "  --tpdo-window-us US    cia402, real time: the tick waits this long after SYNC for the drive's TPDO(s);\n"
+      "                         a cycle without it counts as missed (2 in a row: fault) [default %d]\n"
+      "  --drive-reaction R     cia402: zero-torque | quick-stop, what the master makes the drive do on a fault\n"
+      "                         [default %s]\n"
+      "  --drive-velocity-tpdo  cia402: map velocity actual value (0x606C) into TPDO2 (default: TPDO1 only)\n"
+      "  --drive-heartbeat-ms MS  cia402: the drive's heartbeat producer time, written to 0x1017 [default %d]\n"
+      "  --drive-consumer-ms MS   cia402: the master's timeout for that heartbeat, > producer time [default %d]\n"
       "  --status-rate HZ       STATUS/MOTION rate at start (parameter status_rate_hz) [default %d]\n"
       "  --setpoint-timeout MS  parameter setpoint_timeout_ms at start (0: off) [default %d]\n"
       "  --no-rt                do not try SCHED_FIFO and mlockall (real-time mode tries both and warns when\n"
@@ -56,7 +72,9 @@ void print_help() {
       "  -h, --help             this text\n"
       "\n"
       "exit status: 0 stopped by a signal or --duration; 1 usage error; 4 CAN interface error\n",
-      d.iface.c_str(), d.node, d.poll_budget, d.compensator.c_str(), d.status_rate_hz, d.setpoint_timeout_ms);
+      d.iface.c_str(), d.node, d.poll_budget, d.compensator.c_str(), d.drive.c_str(), d.drive_delay_ticks,
+      d.drive_iface.c_str(), d.drive_node, d.tpdo_window_us, d.drive_reaction.c_str(), d.drive_heartbeat_ms,
+      d.drive_consumer_ms, d.status_rate_hz, d.setpoint_timeout_ms);
 }
 
 bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
@@ -134,6 +152,55 @@ bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
         error = "--setpoint-timeout must be an integer in 0..60000 ms";
         return false;
       }
+    } else if (a == "--drive") {
+      if (!value(v)) return false;
+      o.drive = v;
+      if (o.drive != "sim" && o.drive != "cia402") {
+        error = "--drive must be sim or cia402";
+        return false;
+      }
+    } else if (a == "--drive-delay-ticks") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.drive_delay_ticks) || o.drive_delay_ticks < 0 || o.drive_delay_ticks > 8) {
+        error = "--drive-delay-ticks must be an integer in 0..8";
+        return false;
+      }
+    } else if (a == "--drive-iface") {
+      if (!value(v)) return false;
+      o.drive_iface = v;
+    } else if (a == "--drive-node") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.drive_node) || o.drive_node < 1 || o.drive_node > 127) {
+        error = "--drive-node must be an integer in 1..127";
+        return false;
+      }
+    } else if (a == "--tpdo-window-us") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.tpdo_window_us) || o.tpdo_window_us < 10 || o.tpdo_window_us > 100000) {
+        error = "--tpdo-window-us must be an integer in 10..100000";
+        return false;
+      }
+    } else if (a == "--drive-reaction") {
+      if (!value(v)) return false;
+      o.drive_reaction = v;
+      if (o.drive_reaction != "zero-torque" && o.drive_reaction != "quick-stop") {
+        error = "--drive-reaction must be zero-torque or quick-stop";
+        return false;
+      }
+    } else if (a == "--drive-velocity-tpdo") {
+      o.drive_velocity_tpdo = true;
+    } else if (a == "--drive-heartbeat-ms") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.drive_heartbeat_ms) || o.drive_heartbeat_ms < 1 || o.drive_heartbeat_ms > 10000) {
+        error = "--drive-heartbeat-ms must be an integer in 1..10000";
+        return false;
+      }
+    } else if (a == "--drive-consumer-ms") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.drive_consumer_ms) || o.drive_consumer_ms < 2 || o.drive_consumer_ms > 60000) {
+        error = "--drive-consumer-ms must be an integer in 2..60000";
+        return false;
+      }
     } else if (a == "--stats-json") {
       if (!value(v)) return false;
       o.stats_json = v;
@@ -141,6 +208,20 @@ bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
       error = "unknown option " + std::string(a) + " (see --help)";
       return false;
     }
+  }
+  if (o.iface == "none" && o.lockstep) {
+    error = "--iface none has no SYNC frames: it runs in real time only (not with --lockstep)";
+    return false;
+  }
+  if (o.drive == "cia402" && o.drive_iface == o.iface) {
+    error =
+        "--drive-iface must differ from --iface: the drive has its own bus (the setpoint protocol's ids "
+        "overlap CANopen's; docs/cia402.md)";
+    return false;
+  }
+  if (o.drive_consumer_ms <= o.drive_heartbeat_ms) {
+    error = "--drive-consumer-ms must be longer than --drive-heartbeat-ms";
+    return false;
   }
   return true;
 }

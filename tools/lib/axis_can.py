@@ -1,5 +1,5 @@
-"""Shared helpers of the vcan tests (tests/vcan/test_*.py): start axisd, build and parse the protocol's frames
-(docs/protocol.md, docs/axis.dbc), wait for replies. Not a test itself (no test_ prefix)."""
+"""Shared helpers of the vcan tests (tests/vcan/test_*.py) and tools/hil: start axisd and sim-drive, build and parse
+the setpoint protocol's frames (docs/protocol.md, docs/axis.dbc), wait for replies, step a lock-step axis."""
 import json
 import math
 import os
@@ -18,7 +18,11 @@ IFACE = os.environ.get("AXIS_IFACE", "vcan0")
 BIN = os.environ.get("AXIS_BIN_DIR", "build/host/bin")
 
 ENABLE, DISABLE, CLEAR_FAULT, MOVE, SET_PARAM, GET_PARAM, HOST_HEARTBEAT = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07
-STATUS, MOTION, PARAM_VALUE, ERROR, HEARTBEAT, ACK = 0x10, 0x11, 0x12, 0x13, 0x14, 0x15
+STATUS, MOTION, PARAM_VALUE, ERROR, HEARTBEAT, ACK, DRIVE_STATUS = 0x10, 0x11, 0x12, 0x13, 0x14, 0x15, 0x16
+STATES = ["disabled", "enabled", "fault", "identifying", "enabling"]
+FAULTS = ["none", "feedback_invalid", "non_finite_output", "host_timeout", "drive_reported", "drive_heartbeat_lost",
+          "drive_feedback_timeout", "drive_boot_failed", "drive_bus_off", "drive_enable_timeout", "drive_state_lost"]
+DRIVE_IFACE = os.environ.get("AXIS_DRIVE_IFACE", "vcan1")  # the drive's own bus (docs/cia402.md)
 ERRORS = ["none", "wrong_length", "unknown_command", "unknown_parameter", "out_of_range", "not_finite",
           "not_enabled", "outside_soft_limits", "rejected", "read_only", "in_fault", "remote_frame"]
 FLAG_AT_TARGET = 0x02
@@ -78,6 +82,9 @@ def decode(m):
         return node, "param", dict(id=d[0], f=struct.unpack("<f", d[4:])[0], i=struct.unpack("<i", d[4:])[0])
     if cmd == HEARTBEAT and len(d) == 2:
         return node, "heartbeat", dict(state=d[0], counter=d[1])
+    if cmd == DRIVE_STATUS and len(d) == 8:
+        code, sub, abort = struct.unpack("<HBI", d[1:])
+        return node, "drive", dict(state=d[0] & 0x0F, fault=d[0] >> 4, code=code, subindex=sub, abort=abort)
     return None
 
 
@@ -116,10 +123,10 @@ def request(b, m, node=1, timeout_s=10.0):
 class Axisd:
     """An axisd process; stop() sends SIGTERM and returns its --stats-json statistics."""
 
-    def __init__(self, node=1, lockstep=False, extra=()):
+    def __init__(self, node=1, lockstep=False, extra=(), iface=None):
         self.stats_path = os.path.abspath(f"axisd-stats-{os.getpid()}-{node}.json")
-        cmd = [os.path.join(BIN, "axisd"), "--iface", IFACE, "--node", str(node), "--stats-json", self.stats_path,
-               "--quiet"]
+        cmd = [os.path.join(BIN, "axisd"), "--iface", iface or IFACE, "--node", str(node), "--stats-json",
+               self.stats_path, "--quiet"]
         if lockstep:
             cmd.append("--lockstep")
         cmd += list(extra)
@@ -155,3 +162,64 @@ class Axisd:
             stats = json.load(f)
         os.unlink(self.stats_path)
         return stats
+
+
+class SimDrive:
+    """A sim-drive process (a simulated CiA 402 drive, tools/sim_drive) on the drive bus; cmd() writes one of its
+    run-time commands to its stdin; stop() ends it and returns its --stats-json statistics."""
+
+    def __init__(self, node=1, lockstep=True, extra=(), iface=None):
+        self.stats_path = os.path.abspath(f"sim-drive-stats-{os.getpid()}-{node}.json")
+        cmd = [os.path.join(BIN, "sim-drive"), "--iface", iface or DRIVE_IFACE, "--node", str(node), "--stats-json",
+               self.stats_path]
+        if lockstep:
+            cmd.append("--lockstep")
+        cmd += list(extra)
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, text=True)
+        self.node = node
+
+    def cmd(self, line):
+        self.proc.stdin.write(line + "\n")
+        self.proc.stdin.flush()
+
+    def stop(self):
+        if self.proc.poll() is None:
+            try:
+                self.cmd("quit")
+            except BrokenPipeError:
+                pass
+            try:
+                self.proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                fail(f"sim-drive node {self.node} did not stop on quit")
+        stats = None
+        if os.path.exists(self.stats_path):
+            with open(self.stats_path) as f:
+                stats = json.load(f)
+            os.unlink(self.stats_path)
+        return stats
+
+
+class Stepper:
+    """Drives a lock-step axisd tick by tick on the host bus: step() sends one SYNC and returns the STATUS (and
+    MOTION, DRIVE_STATUS if any) that the node answers it with."""
+
+    def __init__(self, b, node=1):
+        self.b, self.node = b, node
+
+    def step(self, ticks=1, timeout_s=30.0):
+        drain(self.b)
+        self.b.send(sync(ticks))
+        out = {}
+        end = time.monotonic() + timeout_s
+        while "motion" not in out:
+            m = self.b.recv(timeout=max(0.0, end - time.monotonic()))
+            if m is None:
+                fail(f"no STATUS/MOTION after a SYNC within {timeout_s} s")
+            d = decode(m)
+            if d is None or d[0] != self.node:
+                continue
+            if d[1] in ("status", "motion", "drive"):
+                out[d[1]] = d[2]
+        return out
