@@ -43,8 +43,9 @@ struct MasterConfig {
   std::uint32_t enable_timeout_ms = 500;      // enable() to operation enabled (counted once operational)
   std::uint8_t max_missed_feedback = 2;       // consecutive cycles without TPDO1 before feedback_timeout (1..3)
   FaultReaction reaction = FaultReaction::zero_torque;
-  // Units: position actual value in increments = the firmware's encoder counts (1:1, the drive's factor group left
-  // at its default); velocity actual value in increments/s times this = m/s (metres per count).
+  // Units: 0x6064 position actual value is taken as the firmware's encoder counts, and 0x606C velocity actual value
+  // times this as m/s. CiA 402 gives both in the drive's user-defined units (its factor group, 0x608F..0x6096): the
+  // master neither reads nor writes that group, so the drive must be set to increments and increments/s (docs).
   float metres_per_increment = 1e-6F;
   // The law's command u times kt is the force in N; 0x6076 (read at boot) converts it to per mille.
   float kt = 1.0F;
