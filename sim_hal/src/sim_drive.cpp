@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hal/cia402/cia402.hpp"
+
 namespace sim_hal {
 
 std::int32_t encoder_counts(double x_m, double metres_per_count) noexcept {
@@ -27,7 +29,12 @@ hal::Feedback SimDrive::read_feedback() noexcept {
 
 void SimDrive::command_torque(float command) noexcept {
   // A real drive treats a non-finite command as zero (and the firmware never sends one).
-  const double c = std::isfinite(command) ? static_cast<double>(command) : 0.0;
+  double c = std::isfinite(command) ? static_cast<double>(command) : 0.0;
+  if (params_.rated_torque_milli > 0) {  // as RPDO1 carries it: per mille, then the drive's force
+    const std::int16_t permille =
+        hal::cia402::force_to_permille(static_cast<float>(c), 1.0F, params_.rated_torque_milli, 0);
+    c = static_cast<double>(hal::cia402::permille_to_force_N(permille, params_.rated_torque_milli));
+  }
   command_ = std::clamp(c, -params_.torque_limit, params_.torque_limit);
 }
 

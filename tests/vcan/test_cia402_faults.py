@@ -11,7 +11,7 @@ import sys
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "lib"))
 from axis_can import *  # noqa: E402,F403
 
-COMMON = ("--status-rate", "1000", "--setpoint-timeout", "0", "--drive", "cia402", "--drive-iface", DRIVE_IFACE)
+COMMON = ("--status-rate", "0", "--setpoint-timeout", "0", "--drive", "cia402", "--drive-iface", DRIVE_IFACE)
 results = []
 
 
@@ -41,11 +41,13 @@ class Rig:
         fail(f"no fault within {limit} ticks")
 
     def drive_frames(self):
+        """The drive bus's frames so far (without waiting: the drive's heartbeat never stops coming)."""
+        time.sleep(0.05)
         out = []
-        m = self.db.recv(timeout=0.2)
+        m = self.db.recv(timeout=0)
         while m is not None:
             out.append(m)
-            m = self.db.recv(timeout=0.05)
+            m = self.db.recv(timeout=0)
         return out
 
     def clear_and_reenable(self, what):

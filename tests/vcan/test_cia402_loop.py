@@ -1,7 +1,7 @@
 """The loop closed over CAN through a CiA 402 drive (docs/cia402.md), in lock-step:
 1. the same scenario run with the plant in process and one tick of transport delay (axisd --drive sim
-   --drive-delay-ticks 1) and over vcan1 through sim-drive (axisd --drive cia402) gives the same trajectory, tick for
-   tick, within one encoder count;
+   --drive-delay-ticks 1, with the drive's torque unit) and over vcan1 through sim-drive (axisd --drive cia402) gives
+   the same trajectory, tick for tick, within one encoder count;
 2. the axis enables where the drive reports it: sim-drive boots 10 mm from zero and ENABLE arrives before the first
    TPDO; the axis holds 10 mm, it does not drive toward count 0;
 3. the drive bus carries per tick exactly the frames the bus-load arithmetic counts (SYNC, RPDO1, TPDO1)."""
@@ -11,7 +11,7 @@ import sys
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "lib"))
 from axis_can import *  # noqa: E402,F403
 
-COMMON = ("--status-rate", "1000", "--setpoint-timeout", "0", "--compensator", "proposed-sampled")
+COMMON = ("--status-rate", "0", "--setpoint-timeout", "0", "--compensator", "proposed-sampled")
 MOVES = [(1000, 700), (-500, 700), (20000, 900), (19900, 600)]  # (target counts, ticks to record)
 
 
@@ -52,7 +52,10 @@ def scenario(extra, drive_extra=None):
 
 
 print("in process, one tick of delay:")
-a = scenario(("--drive", "sim", "--drive-delay-ticks", "1"))
+# The in-process model of the CAN path: one tick of delay and the drive's torque unit (per mille of sim-drive's
+# 10 N rated torque: 0.01 N). Without the unit the runs part at an encoder edge and differ by up to 33 counts during
+# the transient (the loop is sensitive to 0.005 N there); the end positions agree either way.
+a = scenario(("--drive", "sim", "--drive-delay-ticks", "1", "--drive-rated-torque-mN", "10000"))
 print("over vcan1 through sim-drive:")
 b = scenario(("--drive", "cia402", "--drive-iface", DRIVE_IFACE), drive_extra=())
 worst = 0
@@ -104,17 +107,23 @@ try:
         st = Stepper(hb)
         st.step(1)
         enable(st)
-        while db.recv(timeout=0.2) is not None:
+        time.sleep(0.2)
+        while db.recv(timeout=0) is not None:  # the drive's heartbeat keeps coming (every 100 ms): no waiting here
             pass
         n = 200
         counts = {}
+
+        def count():  # after each burst: the socket's queue holds about 270 frames, fewer than 200 ticks make
+            m = db.recv(timeout=0)
+            while m is not None:
+                if not m.is_error_frame:
+                    counts[(m.arbitration_id, len(m.data))] = counts.get((m.arbitration_id, len(m.data)), 0) + 1
+                m = db.recv(timeout=0)
+
         for _ in range(n // 10):
-            st.step(10)
-        m = db.recv(timeout=0.5)
-        while m is not None:
-            if not m.is_error_frame:
-                counts[(m.arbitration_id, len(m.data))] = counts.get((m.arbitration_id, len(m.data)), 0) + 1
-            m = db.recv(timeout=0.2)
+            st.step(10)  # lock-step: every frame of those ticks has been sent once the STATUS after them came
+            time.sleep(0.02)
+            count()
 finally:
     axisd.stop()
     drive.stop()

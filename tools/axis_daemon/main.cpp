@@ -284,6 +284,7 @@ int main(int argc, char** argv) {
     dp.metres_per_count = ap.metres_per_count;
     dp.torque_limit = ap.torque_limit;
     dp.delay_ticks = o.drive_delay_ticks;
+    dp.rated_torque_milli = static_cast<std::uint32_t>(o.drive_rated_torque_mN);
     sim.emplace(*plant, dp);
     backend.sim = &*sim;
     drive = &*sim;

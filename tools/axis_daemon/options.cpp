@@ -52,6 +52,8 @@ void print_help() {
       "  --drive KIND           sim | cia402 [default %s]\n"
       "  --drive-delay-ticks N  sim: transport delay of the simulated drive, 0..8 ticks (1 models the CAN path of\n"
       "                         a CiA 402 drive; the stability certificate takes it) [default %d]\n"
+      "  --drive-rated-torque-mN MN  sim: round each command to per mille of this rated torque, as RPDO1 and\n"
+      "                         a CiA 402 drive do (sim-drive's default 10000: 0.01 N); 0: exact [default %d]\n"
       "  --drive-iface IFACE    cia402: the drive's CAN interface; must differ from --iface (the setpoint\n"
       "                         protocol's ids overlap CANopen's, docs/cia402.md) [default %s]\n"
       "  --drive-node N         cia402: the drive's CANopen node id, 1..127 [default %d]\n"
@@ -73,8 +75,8 @@ void print_help() {
       "\n"
       "exit status: 0 stopped by a signal or --duration; 1 usage error; 4 CAN interface error\n",
       d.iface.c_str(), d.node, d.poll_budget, d.compensator.c_str(), d.drive.c_str(), d.drive_delay_ticks,
-      d.drive_iface.c_str(), d.drive_node, d.tpdo_window_us, d.drive_reaction.c_str(), d.drive_heartbeat_ms,
-      d.drive_consumer_ms, d.status_rate_hz, d.setpoint_timeout_ms);
+      d.drive_rated_torque_mN, d.drive_iface.c_str(), d.drive_node, d.tpdo_window_us, d.drive_reaction.c_str(),
+      d.drive_heartbeat_ms, d.drive_consumer_ms, d.status_rate_hz, d.setpoint_timeout_ms);
 }
 
 bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
@@ -163,6 +165,12 @@ bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
       if (!value(v)) return false;
       if (!to_int(v, o.drive_delay_ticks) || o.drive_delay_ticks < 0 || o.drive_delay_ticks > 8) {
         error = "--drive-delay-ticks must be an integer in 0..8";
+        return false;
+      }
+    } else if (a == "--drive-rated-torque-mN") {
+      if (!value(v)) return false;
+      if (!to_int(v, o.drive_rated_torque_mN) || o.drive_rated_torque_mN < 0) {
+        error = "--drive-rated-torque-mN must be an integer >= 0 (mN; 0: exact commands)";
         return false;
       }
     } else if (a == "--drive-iface") {

@@ -202,8 +202,9 @@ class SimDrive:
 
 
 class Stepper:
-    """Drives a lock-step axisd tick by tick on the host bus: step() sends one SYNC and returns the STATUS (and
-    MOTION, DRIVE_STATUS if any) that the node answers it with."""
+    """Drives a lock-step axisd tick by tick on the host bus: step() sends one SYNC and returns the STATUS, MOTION
+    (and DRIVE_STATUS, if any) that the node answers it with. Run axisd with --status-rate 0, so that the answer to
+    the SYNC is the only pair."""
 
     def __init__(self, b, node=1):
         self.b, self.node = b, node
@@ -220,6 +221,8 @@ class Stepper:
             d = decode(m)
             if d is None or d[0] != self.node:
                 continue
-            if d[1] in ("status", "motion", "drive"):
+            if d[1] in ("status", "drive"):
                 out[d[1]] = d[2]
+            elif d[1] == "motion" and "status" in out:  # a MOTION belongs to the STATUS before it
+                out["motion"] = d[2]
         return out

@@ -28,6 +28,10 @@ struct SimDriveParams {
   // Transport delay d in control periods, [0, kMaxDelayTicks] (clamped): the command given at tick k acts over
   // [t_{k+d}, t_{k+d+1}). Reported by transport_delay_ticks().
   int delay_ticks = 0;
+  // The torque unit of a CiA 402 drive: > 0 rounds each command to per mille of this rated torque (mN, or mN*m) with
+  // the master's and the drive's own conversions (hal/cia402/cia402.hpp), so that the in-process model of the CAN
+  // path sees the same forces as a drive on the bus; 0 (default) applies the command exactly.
+  std::uint32_t rated_torque_milli = 0;
 };
 
 class SimDrive final : public hal::Drive {
