@@ -47,8 +47,8 @@ class BusCounter:
 
 
 class Stage:
-    def __init__(self, b, log):
-        self.b, self.log = b, log
+    def __init__(self, b, log, after_step=None):
+        self.b, self.log, self.after_step = b, log, after_step
         self.tick = {n: None for n, _ in AXES.values()}
         self.last = {}
         self.pending = {}
@@ -85,6 +85,8 @@ class Stage:
         while m is not None:
             self._take(m)
             m = self.b.recv(timeout=0.005)
+        if self.after_step is not None:
+            self.after_step()  # e.g. the bus counters: a socket queues only about 270 frames
 
 
 def main():
@@ -114,7 +116,7 @@ def main():
         with bus() as b:
             for a in axisds:
                 a.wait_ready(b)
-            st = Stage(b, log)
+            st = Stage(b, log, after_step=lambda: [c.drain() for c in counters.values()])
             st.step(1)
             for node, _ in AXES.values():
                 request(b, msg(node, ENABLE), node=node)
