@@ -5,6 +5,7 @@ add_executable(axis_tests main.cpp ${AXIS_TEST_SOURCES})
 target_link_libraries(axis_tests PRIVATE axis_firmware axis_sim_hal axis_sim_lib axis_ctl_lib axis_socketcan Catch2::Catch2)
 target_compile_definitions(axis_tests PRIVATE AXIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(Catch)
-catch_discover_tests(axis_tests)
+# -w NoTests: a test whose name ctest mangles (a ";" splits it in two) would otherwise match nothing and pass.
+catch_discover_tests(axis_tests EXTRA_ARGS -w NoTests)
 
 add_subdirectory(vcan)

@@ -64,7 +64,7 @@ TEST_CASE("axis: enabling waits for the drive, then holds the position the drive
   CHECK(a.state() == AxisState::disabled);
 }
 
-TEST_CASE("axis: a drive fault latches with the drive's code; clear_fault resets the drive", "[axis][drive]") {
+TEST_CASE("axis: a drive fault latches with the drive's code, and clear_fault resets the drive", "[axis][drive]") {
   StagedDrive d;
   d.st.state = hal::DriveState::enabled;
   Axis a(d);
@@ -126,7 +126,7 @@ TEST_CASE("axis: the certificate is computed for at least the backend's transpor
   CHECK(a0.configure(p) == ParamError::ok);
 }
 
-TEST_CASE("axis: no sample while the drive boots is not a fault; an enable waits for the boot", "[axis][drive]") {
+TEST_CASE("axis: no sample while the drive boots is not a fault, an enable waits for the boot", "[axis][drive]") {
   StagedDrive d;
   d.st.state = hal::DriveState::not_ready;
   d.fb.valid = false;

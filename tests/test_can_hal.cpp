@@ -187,7 +187,7 @@ TEST_CASE("loopback: transmit limit gives would_block, invalid frames are refuse
   CHECK(bus.port(1).pending() == 4);
 }
 
-TEST_CASE("loopback: bus off refuses sends and receives nothing; error counts", "[can][loopback]") {
+TEST_CASE("loopback: bus off refuses sends and receives nothing, error counts", "[can][loopback]") {
   sim_hal::LoopbackBus bus(2, 8);
   bus.port(0).force_bus_state(BusState::bus_off);
   CHECK(bus.port(0).bus_state() == BusState::bus_off);

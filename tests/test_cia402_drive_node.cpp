@@ -550,7 +550,7 @@ TEST_CASE("drive node: the state machine through the controlword", "[sim-drive]"
   CHECK(ds::decode_state(static_cast<std::uint16_t>(m.value(0x6041, 0))) == ds::State::operation_enabled);
 }
 
-TEST_CASE("drive node: no torque without mode 10; the mode is an application object", "[sim-drive]") {
+TEST_CASE("drive node: no torque without mode 10, the mode is an application object", "[sim-drive]") {
   Rig r;
   r.ok(0x6040, 0, ds::kCwShutdown, 2);
   r.ok(0x6040, 0, ds::kCwSwitchOn, 2);
@@ -625,7 +625,7 @@ TEST_CASE("drive node: polarity and the initial position", "[sim-drive]") {
   CHECK(r.node.velocity_counts_per_s() < 0);
 }
 
-TEST_CASE("drive node: heartbeat by SYNC count and by elapsed time; stopped and resumed", "[sim-drive]") {
+TEST_CASE("drive node: heartbeat by SYNC count and by elapsed time, stopped and resumed", "[sim-drive]") {
   Rig r;
   r.take();
   // Before SYNCs flow: caller time.

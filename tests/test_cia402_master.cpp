@@ -1041,7 +1041,7 @@ TEST_CASE("cia402 master: velocity from TPDO2", "[cia402]") {
   CHECK(fb.velocity_mps == Approx(-0.025F));
 }
 
-TEST_CASE("cia402 master: refused sends are counted, never retried in a loop; poll is bounded", "[cia402]") {
+TEST_CASE("cia402 master: refused sends are counted, never retried in a loop, poll is bounded", "[cia402]") {
   Rig rig;
   REQUIRE(rig.boot() > 0);
   rig.tick();

@@ -294,7 +294,7 @@ TEST_CASE("identification: the command never exceeds the configured maximum or t
   CHECK_FALSE(run.result.eq5_eq6_hold);
 }
 
-TEST_CASE("identification: never runs while the axis is faulted; bad configurations are refused", "[identification]") {
+TEST_CASE("identification: never runs while the axis is faulted, bad configurations are refused", "[identification]") {
   Rig rig;
   rig.drive.fail = true;
   rig.tick();

@@ -74,7 +74,7 @@ TEST_CASE("sim drive delay: a step in command acts exactly d ticks later, zero b
   }
 }
 
-TEST_CASE("sim drive delay: d = 0 is the held command; d ticks is the same sequence shifted by d",
+TEST_CASE("sim drive delay: d = 0 is the held command, d ticks is the same sequence shifted by d",
           "[sim_drive][delay]") {
   const auto c = commands();
   const double dt = 1e-3;

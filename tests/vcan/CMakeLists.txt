@@ -9,7 +9,7 @@ file(GLOB AXIS_VCAN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/t
 if(AXIS_VCAN_TEST_SOURCES)
   add_executable(axis_vcan_tests ../main.cpp ${AXIS_VCAN_TEST_SOURCES})
   target_link_libraries(axis_vcan_tests PRIVATE axis_firmware axis_sim_hal axis_socketcan Catch2::Catch2)
-  catch_discover_tests(axis_vcan_tests PROPERTIES LABELS vcan ENVIRONMENT "AXIS_IFACE=${AXIS_VCAN_IFACE}")
+  catch_discover_tests(axis_vcan_tests EXTRA_ARGS -w NoTests PROPERTIES LABELS vcan ENVIRONMENT "AXIS_IFACE=${AXIS_VCAN_IFACE}")
 endif()
 
 set(_vcan_env "AXIS_BIN_DIR=${CMAKE_BINARY_DIR}/bin;AXIS_SOURCE_DIR=${PROJECT_SOURCE_DIR};AXIS_IFACE=${AXIS_VCAN_IFACE};AXIS_DRIVE_IFACE=${AXIS_VCAN_DRIVE_IFACE}")
