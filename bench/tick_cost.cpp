@@ -20,7 +20,8 @@ bench::ReplayDrive drive;
 
 // Instructions are counted inside firmware::axis::BasicAxis<N>::tick() (tools/bench).
 template <typename N>
-double run(const firmware::axis::AxisParams& p, long n) {
+double run(firmware::axis::AxisParams p, long n, int delay) {
+  p.stability.delay_ticks = delay;  // the axis passes max(this, the drive's) to the compensator
   static firmware::axis::BasicAxis<N> axis(drive);
   if (axis.configure(p) != firmware::axis::ParamError::ok) return -1.0;
   axis.enable();
@@ -40,15 +41,24 @@ template <typename N>
   return firmware::axis::control_law(c, comp, e, v, v_sign).u_c;
 }
 
+// The same at a delay d >= 1 with proposed-sampled (the axis's tick runs control_law_delayed there); the name
+// matches the same callgrind toggle ('*law_step*').
 template <typename N>
-double run_law(const firmware::axis::AxisParams& p, long n) {
+[[gnu::noinline]] typename N::Value law_step_delayed(const firmware::axis::LawConfig<N>& c,
+                                                     firmware::control::Compensator<N>& comp, std::int32_t e,
+                                                     typename N::Value v, int v_sign) {
+  return firmware::axis::control_law_delayed(c, comp, e, v, v_sign).u_c;
+}
+
+template <typename N>
+double run_law(const firmware::axis::AxisParams& p, long n, int delay) {
   firmware::axis::LawConfig<N> c;
   c.kp_per_count = N::gain(p.gains.kp * p.metres_per_count);
   c.kd_per_cpw = N::gain(p.gains.kd * p.metres_per_count * p.control_rate_hz);
   c.torque_limit = N::value(p.torque_limit);
   c.neg_torque_limit = N::value(-p.torque_limit);
   firmware::control::Compensator<N> comp;
-  comp.configure(p.compensator, p.control_rate_hz, 1.0F / (p.metres_per_count * p.control_rate_hz));
+  comp.configure(p.compensator, p.control_rate_hz, 1.0F / (p.metres_per_count * p.control_rate_hz), delay);
   float sum = 0.0F;
   const auto t0 = std::chrono::steady_clock::now();
   for (long k = 0; k < n; ++k) {
@@ -56,7 +66,9 @@ double run_law(const firmware::axis::AxisParams& p, long n) {
     const std::int32_t pos = drive.trace[i];
     const std::int32_t prev = drive.trace[(i + kTrace - 1) & (kTrace - 1)];
     const std::int32_t d = pos - prev;
-    sum += N::to_float(law_step<N>(c, comp, 1000 - pos, N::from_counts(d), d > 0 ? 1 : (d < 0 ? -1 : 0)));
+    const int v_sign = d > 0 ? 1 : (d < 0 ? -1 : 0);
+    sum += N::to_float(comp.delayed() ? law_step_delayed<N>(c, comp, 1000 - pos, N::from_counts(d), v_sign)
+                                      : law_step<N>(c, comp, 1000 - pos, N::from_counts(d), v_sign));
   }
   const auto t1 = std::chrono::steady_clock::now();
   drive.sink += sum;
@@ -70,12 +82,15 @@ int main(int argc, char** argv) {
   const char* kind = "proposed";
   bool fixed = false;
   bool law_only = false;
+  int delay = 0;
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--help")) {
       std::printf(
           "usage: tick-cost [--ticks N] [--compensator none|conventional|kubo|proposed|proposed-sampled]\n"
-          "                 [--numeric float|fixed] [--law-only]\n"
+          "                 [--numeric float|fixed] [--law-only] [--delay D]\n"
           "--law-only: PD plus compensator alone (law_step), without feedback, estimator and drive calls.\n"
+          "--delay D: the loop's transport delay in ticks (default 0), as configured for the compensator (at D >= 1\n"
+          "           proposed-sampled holds off over the delay and ramps at breakaway_ramp_delayed_Nps).\n"
           "Runs the firmware tick N times (default 100000) against a replayed encoder trace and prints ns/tick.\n"
           "Under callgrind (see tools/bench) it gives instructions per tick.\n");
       return 0;
@@ -84,6 +99,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[a], "--compensator") && a + 1 < argc) kind = argv[++a];
     if (!std::strcmp(argv[a], "--numeric") && a + 1 < argc) fixed = !std::strcmp(argv[++a], "fixed");
     if (!std::strcmp(argv[a], "--law-only")) law_only = true;
+    if (!std::strcmp(argv[a], "--delay") && a + 1 < argc) delay = std::atoi(argv[++a]);
   }
   firmware::axis::AxisParams p;
   using firmware::control::CompensatorKind;
@@ -99,10 +115,10 @@ int main(int argc, char** argv) {
   p.compensator.fu_pos = p.compensator.fu_neg = 5.0F;
   using firmware::control::FixedNumeric;
   using firmware::control::FloatNumeric;
-  const double ns = law_only ? (fixed ? run_law<FixedNumeric>(p, n) : run_law<FloatNumeric>(p, n))
-                             : (fixed ? run<FixedNumeric>(p, n) : run<FloatNumeric>(p, n));
+  const double ns = law_only ? (fixed ? run_law<FixedNumeric>(p, n, delay) : run_law<FloatNumeric>(p, n, delay))
+                             : (fixed ? run<FixedNumeric>(p, n, delay) : run<FloatNumeric>(p, n, delay));
   if (ns < 0) return 1;
-  std::printf("tick-cost: compensator %s, numeric %s, %ld ticks, %.1f ns/tick (checksum %g)\n", kind,
-              fixed ? "fixed" : "float", n, ns, static_cast<double>(drive.sink));
+  std::printf("tick-cost: compensator %s, numeric %s, delay %d, %ld ticks, %.1f ns/tick (checksum %g)\n", kind,
+              fixed ? "fixed" : "float", delay, n, ns, static_cast<double>(drive.sink));
   return 0;
 }

@@ -997,6 +997,7 @@ TEST_CASE("drive node: over the CAN path the trajectory is the in-process one wi
   dp.metres_per_count = sc.encoder_resolution_m;
   dp.torque_limit = sc.torque_limit;
   dp.delay_ticks = 1;
+  dp.rated_torque_milli = 10000;  // the CAN path's torque unit: per mille of the drive's 10 N rated torque
   sim_hal::SimDrive drive(plant, dp);
   firmware::axis::Axis axis(drive);
   REQUIRE(axis.configure(ap) == firmware::axis::ParamError::ok);

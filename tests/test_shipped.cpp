@@ -32,6 +32,7 @@ TEST_CASE("shipped: the firmware's shipped set equals axis-sim's defaults, for e
     CHECK(a.compensator.fu_pos == s.compensator.fu_pos);
     CHECK(a.compensator.fu_neg == s.compensator.fu_neg);
     CHECK(a.compensator.breakaway_ramp_Nps == s.compensator.breakaway_ramp_Nps);
+    CHECK(a.compensator.breakaway_ramp_delayed_Nps == s.compensator.breakaway_ramp_delayed_Nps);
     CHECK(a.compensator.breakaway_margin_N == s.compensator.breakaway_margin_N);
     CHECK(a.compensator.breakaway_backoff_N == s.compensator.breakaway_backoff_N);
     CHECK(a.compensator.breakaway_pulsed == s.compensator.breakaway_pulsed);

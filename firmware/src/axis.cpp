@@ -97,7 +97,8 @@ ParamError BasicAxis<N>::configure(const AxisParams& requested) noexcept {
   law_.torque_limit = N::value(p.torque_limit);
   law_.neg_torque_limit = N::value(-p.torque_limit);
   cpw_to_mps_ = p.metres_per_count * p.control_rate_hz / window;
-  compensator_.configure(p.compensator, p.control_rate_hz, 1.0F / cpw_to_mps_);
+  compensator_.configure(p.compensator, p.control_rate_hz, 1.0F / cpw_to_mps_, p.stability.delay_ticks);
+  delayed_ = compensator_.delayed();
   estimator_.configure(p.velocity);
   return ParamError::ok;
 }
@@ -266,13 +267,22 @@ void BasicAxis<N>::tick() noexcept {
   if (e64 > std::numeric_limits<std::int32_t>::max()) e64 = std::numeric_limits<std::int32_t>::max();
   if (e64 < std::numeric_limits<std::int32_t>::min()) e64 = std::numeric_limits<std::int32_t>::min();
 
-  const LawOutput<V> out = control_law(law_, compensator_, static_cast<std::int32_t>(e64), velocity, v_sign);
-  telemetry_.law = {N::to_float(out.u), N::to_float(out.u_f), N::to_float(out.u_c), out.u_sign, out.saturated};
-  if (!std::isfinite(telemetry_.law.u_c)) {  // only float can get here; fixed point saturates
-    enter_fault(Fault::non_finite_output);
-    return;
+  // d >= 1 with proposed-sampled (configure): the delayed law, its own entry point, so that the delay-0 law keeps its
+  // code. Each path ends in the same command step, so that the law's output stays in registers on either.
+  const auto command = [this](const LawOutput<V>& out) {
+    telemetry_.law = {N::to_float(out.u), N::to_float(out.u_f), N::to_float(out.u_c), out.u_sign, out.saturated};
+    if (!std::isfinite(telemetry_.law.u_c)) {  // only float can get here; fixed point saturates
+      enter_fault(Fault::non_finite_output);
+      return;
+    }
+    drive_.command_torque(telemetry_.law.u_c);
+  };
+  const auto e = static_cast<std::int32_t>(e64);
+  if (delayed_) [[unlikely]] {
+    command(control_law_delayed(law_, compensator_, e, velocity, v_sign));
+  } else {
+    command(control_law(law_, compensator_, e, velocity, v_sign));
   }
-  drive_.command_torque(telemetry_.law.u_c);
 }
 
 // The two instantiations: the firmware image uses DefaultNumeric (build option AXIS_NUMERIC), axis-sim either.

@@ -73,6 +73,7 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   if (c.compensator == "proposed") k.kind = CompensatorKind::proposed;
   if (c.compensator == "proposed-sampled") k.kind = CompensatorKind::proposed_sampled;
   k.breakaway_ramp_Nps = static_cast<float>(c.breakaway_ramp_Nps);
+  k.breakaway_ramp_delayed_Nps = static_cast<float>(c.breakaway_ramp_delayed_Nps);
   k.breakaway_margin_N = static_cast<float>(c.breakaway_margin_N);
   k.breakaway_backoff_N = static_cast<float>(c.breakaway_backoff_N);
   k.breakaway_pulsed = c.breakaway_pulsed != 0;

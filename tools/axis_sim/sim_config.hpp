@@ -45,6 +45,7 @@ struct SimConfig {
   int target_band_counts = 0;  // proposed-sampled and others: |e| <= band means u = 0 (0: off)
   // proposed-sampled's refinements; defaults are the firmware's (firmware/control/compensators.hpp).
   double breakaway_ramp_Nps = kFirmwareDefaults.breakaway_ramp_Nps;
+  double breakaway_ramp_delayed_Nps = kFirmwareDefaults.breakaway_ramp_delayed_Nps;  // at a delay >= 1 instead
   double breakaway_margin_N = kFirmwareDefaults.breakaway_margin_N;
   double breakaway_backoff_N = kFirmwareDefaults.breakaway_backoff_N;
   int breakaway_pulsed = kFirmwareDefaults.breakaway_pulsed ? 1 : 0;

@@ -109,6 +109,7 @@ class BasicAxis {
   AxisState state_ = AxisState::disabled;
   Fault fault_ = Fault::none;
   bool hold_on_next_tick_ = false;
+  bool delayed_ = false;  // the tick runs control_law_delayed (proposed-sampled at d >= 1, set by configure)
   std::int32_t target_counts_ = 0;
   Telemetry telemetry_{};
 };

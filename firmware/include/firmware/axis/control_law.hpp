@@ -32,7 +32,9 @@ struct LawOutput {
   bool saturated = false;
 };
 
-template <typename N>
+// kDelayed: the law at a transport delay d >= 1 (control_law_delayed), which calls the compensator's own entry point
+// for it; the default (false) is the delay-0 law, compiled as if the delayed one did not exist.
+template <typename N, bool kDelayed = false>
 constexpr LawOutput<typename N::Value> control_law(const LawConfig<N>& c, control::Compensator<N>& compensator,
                                                    std::int32_t error_counts, typename N::Value velocity_cpw,
                                                    int v_sign) noexcept {
@@ -42,12 +44,26 @@ constexpr LawOutput<typename N::Value> control_law(const LawConfig<N>& c, contro
   const bool in_target_band =
       c.target_band_counts > 0 && error_counts <= c.target_band_counts && error_counts >= -c.target_band_counts;
   o.u_sign = in_target_band ? 0 : control::sign_with_band(o.u, c.u_zero_band, c.neg_u_zero_band);
-  o.u_f = compensator(control::CompensatorInput<V>{o.u, o.u_sign, velocity_cpw, v_sign});
+  const control::CompensatorInput<V> in{o.u, o.u_sign, velocity_cpw, v_sign};
+  if constexpr (kDelayed) {
+    o.u_f = compensator.compensate_delayed(in);  // proposed-sampled with the hold-off over the delay
+  } else {
+    o.u_f = compensator(in);
+  }
   // Eq. (3), limited. The sum is limited exactly (fixed point: no saturation of the sum first, which the limit makes
   // redundant); saturated compares with the sum as the number type forms it.
   o.u_c = control::add_clamped(o.u, o.u_f, c.neg_torque_limit, c.torque_limit);
   o.saturated = !(o.u_c == o.u + o.u_f);
   return o;
+}
+
+// The law at a transport delay d >= 1, for a compensator configured with d >= 1 whose delayed() is true
+// (Compensator::configure): proposed-sampled with the hold-off over the delay (compensators.hpp, refinement 3).
+template <typename N>
+constexpr LawOutput<typename N::Value> control_law_delayed(const LawConfig<N>& c, control::Compensator<N>& compensator,
+                                                           std::int32_t error_counts, typename N::Value velocity_cpw,
+                                                           int v_sign) noexcept {
+  return control_law<N, true>(c, compensator, error_counts, velocity_cpw, v_sign);
 }
 
 }  // namespace firmware::axis

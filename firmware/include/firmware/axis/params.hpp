@@ -62,7 +62,7 @@ enum class ParamError : std::uint8_t {
   torque_limit,        // not finite, not positive or above 1e6
   target,              // a target position not finite or outside the 32-bit count range
   target_band,         // target_band_counts outside [0, 1e6]
-  breakaway_ramp,      // breakaway ramp outside [0, 1e9] N/s, or its margin or backoff outside [0, 1e6] N
+  breakaway_ramp,      // either breakaway ramp outside [0, 1e9] N/s, or its margin or backoff outside [0, 1e6] N
   fixed_range,         // fixed-point build: a scaled gain outside +-127 N/count or a force outside +-32000 N
   plant_model,         // J or Kt not finite or outside (0, 1e9], B not finite or outside [0, 1e9]
   stability_settings,  // delay_ticks outside [0, kMaxDelayTicks], min_k2 not finite or outside [1, 1e6]

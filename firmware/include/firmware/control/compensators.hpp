@@ -97,6 +97,10 @@ struct CompensatorParams {
                                    // the sector argument (docs/compensation.md)
   T breakaway_backoff_N = T(0.5);  // a new ramp starts this far below the learned break-away
   bool breakaway_pulsed = true;    // the ramp's levels as one-tick pulses with f_u between them
+  // The ramp used instead of breakaway_ramp_Nps when the loop has a transport delay d >= 1 (a CiA 402 drive over
+  // CAN), where proposed-sampled also holds off over the delay (SampledProposedCompensator, refinement 3). 0 means
+  // plain Eq. 4 at d >= 1.
+  T breakaway_ramp_delayed_Nps = T(1200);
 };
 
 // Eq. (4) refined for a sampled, quantised loop ("proposed-sampled"). Refinements that keep Table 1's signs:
@@ -112,6 +116,15 @@ struct CompensatorParams {
 //    over-compensation is min(f_o, learned + margin) instead of f_o: with margin >= one step it still exceeds the
 //    sliding friction F(v) <= f_s (the sector argument), while the excess that carries the mass past a near target
 //    shrinks from f_o - f_s to about the margin.
+// 3. Hold-off over the transport delay d (d >= 1 only; at d = 0 the tick does not run it). With d ticks of delay a
+//    command acts d ticks after the feedback it was computed from, so an over-compensating kick (|u_f| > f_u: a
+//    ramp level at rest or the moving OC) that the law would end at once lasts d + 1 ticks or more. While an
+//    over-compensating command is still in flight (one of the last d commands sent), an over-compensating decision
+//    sends f_u of the same sign instead, and a ramp level held so does not rise. Ticks, not decisions, are counted:
+//    the state is the last d commands, as in the drive's own queue, so that two runs a count apart do not hold
+//    different kicks after arbitrarily old history. Its own entry point, delayed(), which the axis calls instead of
+//    the delay-0 tick (Compensator::compensate_delayed, control_law_delayed), so that the delay-0 code is as without
+//    it.
 // Where the sector argument holds and where it does not: docs/compensation.md.
 template <typename T>
 struct SampledProposedConfig {
@@ -128,8 +141,10 @@ template <typename T>
 class SampledProposedCompensator {
  public:
   constexpr SampledProposedCompensator() = default;
-  constexpr SampledProposedCompensator(const ProposedCompensator<T>& law, const SampledProposedConfig<T>& cfg) noexcept
-      : law_(law), cfg_(cfg) {
+  // delay_ticks: the loop's transport delay d (the hold-off's length; 0: no hold-off).
+  constexpr SampledProposedCompensator(const ProposedCompensator<T>& law, const SampledProposedConfig<T>& cfg,
+                                       int delay_ticks = 0) noexcept
+      : law_(law), cfg_(cfg), holdoff_(delay_ticks > 0 ? delay_ticks : 0) {
     fu_[kPos] = law.fu_pos;
     fu_[kNeg] = law.fu_neg;
     fo_[kPos] = law.fo_pos;
@@ -139,18 +154,46 @@ class SampledProposedCompensator {
     reset();
   }
 
-  // Forget the stop and what was learned (on enable, after a fault, when parameters change).
+  // Forget the stop, what was learned and the commands in flight (on enable, after a fault, when parameters change).
   constexpr void reset() noexcept {
     ramp_ = T{};
     ramp_sign_ = 0;
     learn(+1, T{});
     learn(-1, T{});
+    in_flight_ = 0;
   }
 
   constexpr T operator()(const CompensatorInput<T>& in) noexcept {
     if (cfg_.ramp_per_tick <= T{}) return law_(in);
-    return ramped(in);
+    return holdoff_ > 0 ? delayed(in) : ramped(in);
   }
+
+  // Refinement 3: the tick at d >= 1. Requires cfg_.ramp_per_tick > 0 and holdoff() > 0. Out of line: the tick at
+  // d >= 1 calls it through its own entry point, and the delay-0 code never does.
+  [[gnu::noinline]] constexpr T delayed(const CompensatorInput<T>& in) noexcept {
+    const bool busy = in_flight_ > 0;  // an over-compensating command sent in the last d ticks still acts
+    if (busy) --in_flight_;
+    const T ramp = ramp_;
+    const T last_u = last_u_;
+    const bool risen = risen_;
+    const int stop = ramp_sign_;
+    const T uf = ramped(in);
+    if (!(uf > fu_[kPos] || uf < fu_command_[kNeg])) return uf;  // UC, u = 0 or the ramp at f_u: unchanged
+    if (!busy) {
+      in_flight_ = holdoff_;
+      return uf;
+    }
+    if (in.v_sign == 0 && stop == ramp_sign_) {  // a level of the same stop, held: it does not rise
+      ramp_ = ramp;
+      last_u_ = last_u;
+      risen_ = risen;
+    }
+    return uf > T{} ? fu_command_[kPos] : fu_command_[kNeg];
+  }
+
+  // The hold-off's length d, and for how many more ticks the last over-compensating command sent is in flight.
+  [[nodiscard]] constexpr int holdoff() const noexcept { return holdoff_; }
+  [[nodiscard]] constexpr int in_flight() const noexcept { return in_flight_; }
 
   // The learned break-away force of a direction (+1 / -1), 0 while unknown.
   [[nodiscard]] constexpr T learned(int direction) const noexcept { return learned_[direction > 0 ? kPos : kNeg]; }
@@ -243,6 +286,8 @@ class SampledProposedCompensator {
   int ramp_sign_ = 0;
   bool release_next_ = false;  // the next stuck tick is a pulse's off tick
   bool risen_ = false;         // the current ramp has risen at least once
+  int holdoff_ = 0;            // d: ticks an over-compensating command is in flight (0: no hold-off)
+  int in_flight_ = 0;          // ticks the last over-compensating command sent is still in flight
 };
 
 // The selected compensator: a switch on the kind, no virtual call, no heap. Holds the little state a sampled-data
@@ -253,8 +298,13 @@ class Compensator {
  public:
   using T = typename N::Value;
 
-  // mps_to_velocity: the factor from m/s to the loop's velocity unit (counts per velocity window).
-  constexpr void configure(const CompensatorParams<float>& p, float control_rate_hz, float mps_to_velocity) noexcept {
+  // mps_to_velocity: the factor from m/s to the loop's velocity unit (counts per velocity window). delay_ticks: the
+  // loop's transport delay d (the certificate's, AxisParams::stability.delay_ticks). At d >= 1 proposed-sampled
+  // ramps at breakaway_ramp_delayed_Nps and holds off over the delay, and delayed() is true: the tick then calls
+  // compensate_delayed() instead of operator(). At d = 0 everything is as without the delay.
+  constexpr void configure(const CompensatorParams<float>& p, float control_rate_hz, float mps_to_velocity,
+                           int delay_ticks = 0) noexcept {
+    const int d = delay_ticks > 0 ? delay_ticks : 0;
     kind_ = p.kind;
     conventional_ = {N::value(p.conventional_f_pos), N::value(p.conventional_f_neg)};
     kubo_ = {conventional_.f_pos, conventional_.f_neg, N::value(p.kubo_threshold_mps * mps_to_velocity),
@@ -262,15 +312,24 @@ class Compensator {
     proposed_ = {N::value(p.fo_pos), N::value(p.fo_neg), N::value(p.fu_pos), N::value(p.fu_neg)};
     sampled_ = SampledProposedCompensator<T>(
         proposed_,
-        SampledProposedConfig<T>{N::value(p.breakaway_ramp_Nps / control_rate_hz), N::value(p.breakaway_margin_N),
-                                 N::value(p.breakaway_backoff_N), p.breakaway_pulsed});
+        SampledProposedConfig<T>{
+            N::value((d > 0 ? p.breakaway_ramp_delayed_Nps : p.breakaway_ramp_Nps) / control_rate_hz),
+            N::value(p.breakaway_margin_N), N::value(p.breakaway_backoff_N), p.breakaway_pulsed},
+        d);
     // Without a ramp proposed-sampled is plain Eq. (4) (SampledProposedCompensator::operator()): run it as that, so
     // that the tick's fast path below needs no second test.
     if (kind_ == CompensatorKind::proposed_sampled && sampled_.cfg_.ramp_per_tick <= T{}) {
       kind_ = CompensatorKind::proposed;
     }
+    delayed_ = d > 0 && kind_ == CompensatorKind::proposed_sampled;
   }
   constexpr void reset() noexcept { sampled_.reset(); }
+
+  // True when configured for proposed-sampled with a ramp at d >= 1: the tick must then call compensate_delayed().
+  [[nodiscard]] constexpr bool delayed() const noexcept { return delayed_; }
+
+  // The tick at d >= 1 (requires delayed()): proposed-sampled with the hold-off over the delay (refinement 3).
+  constexpr T compensate_delayed(const CompensatorInput<T>& in) noexcept { return sampled_.delayed(in); }
 
   constexpr T operator()(const CompensatorInput<T>& in) noexcept {
     if (kind_ == CompensatorKind::proposed_sampled) return sampled_.ramped(in);  // the shipped law: tested first
@@ -290,6 +349,7 @@ class Compensator {
   KuboCompensator<T> kubo_{};
   ProposedCompensator<T> proposed_{};
   SampledProposedCompensator<T> sampled_{};
+  bool delayed_ = false;  // proposed-sampled at d >= 1: compensate_delayed(), not operator()
 };
 
 // Stateless dispatch in float for the memoryless kinds (tests, analysis), with the Kubo threshold in the input's
