@@ -65,11 +65,18 @@ class Rig:
                 break
         else:
             fail(f"{what}: CLEAR_FAULT did not bring the axis back to disabled: {s}")
+        # A reset that boots the drive again (bus off, heartbeat lost) runs its SDOs between the SYNCs, in real time.
+        time.sleep(0.5)
         request(self.b, msg(1, ENABLE), node=1)
-        for _ in range(200):
-            if self.st.step(1)["status"]["state"] == 1:
+        out = {}
+        for i in range(1000):
+            out = self.st.step(1)
+            if out["status"]["state"] == 1:
+                print(f"  {what}: enabled again {i + 1} ticks after CLEAR_FAULT and ENABLE")
                 return
-        fail(f"{what}: the axis did not enable again after CLEAR_FAULT")
+            if i % 100 == 99:
+                time.sleep(0.2)
+        fail(f"{what}: the axis did not enable again after CLEAR_FAULT: {out}")
 
     def close(self):
         self.b.shutdown()
