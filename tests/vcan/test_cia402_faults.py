@@ -96,8 +96,9 @@ def expect_fault(name, status, limit, ticks):
     print(f"{name}: axis fault after {ticks} ticks (limit {limit})")
 
 
-def rpdo_controlwords(frames):
-    return [struct.unpack("<Hh", bytes(m.data))[0] for m in frames if m.arbitration_id == 0x201 and len(m.data) == 4]
+def rpdo_fields(frames):
+    """(controlword, target torque) of each RPDO1 (0x201: controlword u16, target torque i16)."""
+    return [struct.unpack("<Hh", bytes(m.data)) for m in frames if m.arbitration_id == 0x201 and len(m.data) == 4]
 
 
 # 1. A TPDO that stops arriving: acted on within 3 ticks; zero torque (controlword "disable operation", torque 0).
@@ -110,10 +111,10 @@ try:
     ticks, s, _ = r.ticks_until_fault(10)
     expect_fault("drive_feedback_timeout", s, 3, ticks)
     r.st.step(2)
-    cws = rpdo_controlwords(r.drive_frames())
-    if not cws or (cws[-1] & 0x0F) == 0x0F:
-        fail(f"after the fault the RPDO still enables operation: controlwords {cws[-5:]}")
-    torques = [struct.unpack("<Hh", bytes(m.data))[1] for m in r.drive_frames() if m.arbitration_id == 0x201]
+    rpdos = rpdo_fields(r.drive_frames())
+    if not rpdos or (rpdos[-1][0] & 0x0F) != 0x07 or rpdos[-1][1] != 0:
+        fail(f"zero-torque reaction: the RPDO is not 'disable operation' with torque 0: {rpdos[-5:]}")
+    print(f"  zero torque commanded: controlword 0x{rpdos[-1][0]:04X}, target torque {rpdos[-1][1]}")
     r.drive.cmd("drop-tpdo off")
     time.sleep(0.3)
     r.clear_and_reenable("feedback timeout")
@@ -147,7 +148,7 @@ try:
     syncs_since_hb, fault_at = 0, None
     for i in range(1, 600):
         out = r.st.step(1)
-        for m in r.drive_frames() if i % 1 == 0 else []:
+        for m in r.drive_frames():
             if m.arbitration_id == 0x701:
                 syncs_since_hb = 0
             elif m.arbitration_id == 0x080:
@@ -194,10 +195,10 @@ try:
     ticks, s, _ = r.ticks_until_fault(10)
     expect_fault("drive_feedback_timeout", s, 3, ticks)
     r.st.step(2)
-    cws = rpdo_controlwords(r.drive_frames())
-    if not cws or (cws[-1] & 0x07) != 0x02:
-        fail(f"quick-stop reaction: the RPDO's controlword is not quick stop: {[hex(c) for c in cws[-5:]]}")
-    print(f"  quick stop commanded: controlword 0x{cws[-1]:04X}")
+    rpdos = rpdo_fields(r.drive_frames())
+    if not rpdos or (rpdos[-1][0] & 0x07) != 0x02:
+        fail(f"quick-stop reaction: the RPDO's controlword is not quick stop: {rpdos[-5:]}")
+    print(f"  quick stop commanded: controlword 0x{rpdos[-1][0]:04X}")
     r.drive.cmd("drop-tpdo off")
 finally:
     r.close()
