@@ -9,3 +9,7 @@ include(Catch)
 catch_discover_tests(axis_tests EXTRA_ARGS -w NoTests)
 
 add_subdirectory(vcan)
+
+# axisd's statistics while it runs and at exit (no CAN: --iface none).
+add_test(NAME axisd_stats_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/axisd_stats.sh $<TARGET_FILE:axisd>)
+set_tests_properties(axisd_stats_report PROPERTIES TIMEOUT 60)

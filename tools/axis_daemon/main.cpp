@@ -29,7 +29,9 @@
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
+volatile std::sig_atomic_t g_report = 0;  // SIGUSR1: write the statistics now (after this period's work)
 void on_signal(int) { g_stop = 1; }
+void on_report(int) { g_report = 1; }
 
 std::int64_t now_ns(clockid_t clock) {
   timespec ts{};
@@ -71,7 +73,29 @@ struct Runner {
   Backend& backend;
   axisd::Stats& stats;
   double period_s;
+  hal::CanBus& host_bus;
+  bool lockstep;
+  std::string stats_path;  // --stats-json (empty: stderr for a SIGUSR1 report, nothing at exit)
 };
+
+std::string drive_json(const Backend& b);
+
+// The statistics as JSON: to --stats-json's file, or to stderr when there is none and `or_stderr`.
+void write_stats(const Runner& r, bool or_stderr) {
+  const std::string json = r.stats.json(r.node, r.host_bus.counters(), r.lockstep, r.period_s, drive_json(r.backend));
+  if (!r.stats_path.empty()) {
+    std::ofstream(r.stats_path) << json;
+  } else if (or_stderr) {
+    std::fputs(json.c_str(), stderr);
+  }
+}
+
+// A SIGUSR1 report, between periods (its file write may cost the next period's start: on request only).
+void report_if_asked(const Runner& r) {
+  if (g_report == 0) return;
+  g_report = 0;
+  write_stats(r, true);
+}
 
 constexpr int kDrivePollFrames = 32;
 
@@ -150,6 +174,7 @@ void run_lockstep(Runner& r, hal::socketcan::SocketCanBus& bus, int budget) {
         r.stats.tick(0, period_ns);
       }
       r.node.send_status();
+      report_if_asked(r);
       continue;
     }
     if (r.backend.master != nullptr) r.backend.master->poll(kDrivePollFrames);  // heartbeats, EMCY between SYNCs
@@ -199,6 +224,7 @@ void run_realtime(Runner& r, int budget, double duration_s) {
     if (r.backend.master != nullptr) r.backend.master->poll(kDrivePollFrames);
     r.stats.tick(woke - deadline, period_ns);
     if (now_ns(CLOCK_MONOTONIC) > deadline + period_ns) r.stats.overrun();  // this period's work ran into the next
+    report_if_asked(r);
     deadline += period_ns;
     if (now_ns(CLOCK_MONOTONIC) > deadline + period_ns) {  // fell behind by more than a period: restart the schedule
       deadline = now_ns(CLOCK_MONOTONIC) + period_ns;
@@ -337,6 +363,7 @@ int main(int argc, char** argv) {
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  std::signal(SIGUSR1, on_report);
   if (!o.lockstep && o.realtime_priority) try_realtime(o.quiet);
   if (!o.quiet) {
     std::fprintf(stderr, "axisd: node %d on %s, %s, %g Hz, compensator %s, drive %s%s%s\n", o.node, o.iface.c_str(),
@@ -347,15 +374,13 @@ int main(int argc, char** argv) {
   boot_drive(backend, period_s, o.quiet);
 
   axisd::Stats stats;
-  Runner runner{node, backend, stats, period_s};
+  Runner runner{node, backend, stats, period_s, bus, o.lockstep, o.stats_json};
   if (o.lockstep) {
     run_lockstep(runner, *socket_bus, o.poll_budget);
   } else {
     run_realtime(runner, o.poll_budget, o.duration_s);
   }
 
-  if (!o.stats_json.empty()) {
-    std::ofstream(o.stats_json) << stats.json(node, bus.counters(), o.lockstep, period_s, drive_json(backend));
-  }
+  write_stats(runner, false);
   return 0;
 }
