@@ -277,3 +277,27 @@ TEST_CASE("node: ENABLE before the first tick holds the position the drive repor
     CHECK(std::abs(rig.ax.telemetry().position_counts - (with_move ? 10'200 : 10'000)) <= 5);
   }
 }
+
+TEST_CASE("node: the setpoint timeout counts only while enabled, and its disable zeroes the command at once",
+          "[node]") {
+  // Issue 7/10: a heartbeat pause while disabled fired the timeout at the first tick after ENABLE.
+  for (int action = 1; action <= 2; ++action) {
+    INFO("action " << action);
+    Rig rig;
+    rig.request(protocol::encode_set_param(Rig::kNode, ParamId::timeout_action, ParamValue::of_int(action)));
+    rig.request(protocol::encode_set_param(Rig::kNode, ParamId::setpoint_timeout_ms, ParamValue::of_int(100)));
+    rig.send(protocol::encode_simple(Rig::kNode, Command::host_heartbeat));  // arms the timeout
+    rig.ticks(500);                                                          // disabled, no heartbeat
+    CHECK(rig.node.counters().timeouts == 0);
+    CHECK(rig.request(protocol::encode_simple(Rig::kNode, Command::enable)).kind == Reply::Kind::ack);
+    rig.ticks(99);
+    CHECK(rig.ax.state() == axis::AxisState::enabled);
+    CHECK(rig.node.counters().timeouts == 0);
+    // The timeout's own disable (or fault) leaves no command applied for another period.
+    rig.send(protocol::encode_move(Rig::kNode, 5000, 0.1F, 2.0F));
+    rig.node.poll(64);
+    rig.node.tick();  // tick 100 since the enable: the law commands the move, then the timeout fires
+    CHECK(rig.node.counters().timeouts == 1);
+    CHECK(rig.drive.command() == 0.0);
+  }
+}

@@ -391,4 +391,14 @@ TEST_CASE("stability: range checks come first, and the report fits any buffer", 
   CHECK(st::format(r, small, sizeof small) == n);
   CHECK(std::string(small) == std::string(big).substr(0, 15));
   CHECK(st::format(r, nullptr, 0) == n);
+  // Issue 7/10: a subnormal figure made 10^e underflow to 0 and the digit loop overflow (UB under UBSan).
+  st::StabilityReport tiny = r;
+  tiny.eq7 = 4.9406564584124654e-324;  // the smallest subnormal
+  tiny.margin_inf = 2.5e-310;
+  tiny.k2 = 1e-305;
+  char t[1024];
+  REQUIRE(st::format(tiny, t, sizeof t) < sizeof t);
+  CHECK(std::string(t).find("= 4.941e-324") != std::string::npos);
+  CHECK(std::string(t).find("= 2.5e-310") != std::string::npos);
+  CHECK(std::string(t).find("[1, 1e-305]") != std::string::npos);
 }

@@ -119,6 +119,7 @@ template <typename N>
 void BasicAxis<N>::disable() noexcept {
   stop_identification(IdentAbort::commanded);
   if (state_ != AxisState::fault) state_ = AxisState::disabled;
+  drive_.command_torque(0.0F);  // at once, as a fault does: not the last tick's command for one more period
   drive_.disable();
 }
 

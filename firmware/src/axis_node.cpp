@@ -118,6 +118,7 @@ void AxisNode::command(const Request& r, const hal::CanFrame& f) noexcept {
       // before the first feedback too); the profile starts there (tick()).
       enable_pending_ = true;
       deferred_move_ = false;
+      ticks_since_heartbeat_ = 0;  // the timeout counts from the enable: a pause while disabled is no timeout
       break;
     case Command::disable:
       axis_.disable();
@@ -229,8 +230,9 @@ void AxisNode::tick() noexcept {
   if (axis_.state() != axis::AxisState::enabled && !deferred_move_) profile_.reset(axis_.telemetry().position_counts);
   send_drive_status_if_changed();
 
-  if (heartbeat_seen_ && timeout_ticks_ > 0 && !timed_out_) {
-    if (++ticks_since_heartbeat_ >= timeout_ticks_ && axis_.state() == axis::AxisState::enabled) fire_timeout();
+  // The setpoint timeout watches the host while the axis follows its setpoints: it counts only while enabled.
+  if (heartbeat_seen_ && timeout_ticks_ > 0 && !timed_out_ && axis_.state() == axis::AxisState::enabled) {
+    if (++ticks_since_heartbeat_ >= timeout_ticks_) fire_timeout();
   }
   if (status_period_ticks_ > 0 && ticks_ % status_period_ticks_ == 0) send_status();
   if (ticks_ % kHeartbeatPeriodTicks == 0) {

@@ -36,7 +36,10 @@ class Writer {
     if (std::isinf(a)) return put("inf");
     if (a == 0.0) return put("0");
     int e = static_cast<int>(std::floor(std::log10(a)));
-    long digits = std::lround(a / std::pow(10.0, static_cast<double>(e)) * 1000.0);
+    // The mantissa a / 10^e; below 1e-300 in two steps, since 10^e itself underflows to 0 for subnormal a.
+    const double mantissa = e < -300 ? a * 1e300 / std::pow(10.0, static_cast<double>(e + 300))
+                                     : a / std::pow(10.0, static_cast<double>(e));
+    long digits = std::lround(mantissa * 1000.0);
     if (digits >= 10000) digits = std::lround(static_cast<double>(digits) / 10.0), ++e;
     if (digits < 1000) digits *= 10, --e;  // log10 rounded up
     char d[4];
