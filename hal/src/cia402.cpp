@@ -62,8 +62,8 @@ State next_state(State s, ControlCommand c, bool reset_edge) noexcept {
 
 std::int16_t force_to_permille(float u, float kt, std::uint32_t rated_milli, std::uint16_t max_permille) noexcept {
   if (!std::isfinite(u) || !std::isfinite(kt) || rated_milli == 0) return 0;
-  // In double: float would lose the rounding of large rated torques, and this runs once per tick (the M4F emulates
-  // double: about 100 cycles, measured in 6/10).
+  // In double: float would lose the rounding of large rated torques. This runs once per tick; the M4F emulates
+  // double in software (its cost there is not measured yet: 6/10 measures the image).
   const double permille = static_cast<double>(kt) * static_cast<double>(u) * 1e6 / static_cast<double>(rated_milli);
   const double limit = max_permille == 0 || max_permille > 32767 ? 32767.0 : static_cast<double>(max_permille);
   if (!(permille < limit)) return static_cast<std::int16_t>(limit);  // also +inf from overflow

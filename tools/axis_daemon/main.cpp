@@ -149,7 +149,7 @@ void boot_drive(Backend& b, double period_s, bool quiet) {
   if (quiet) return;
   const hal::DriveStatus st = b.master->status();
   if (b.master->boot_phase() == hal::cia402::BootPhase::operational) {
-    std::fprintf(stderr, "axisd: drive node %u operational (rated torque %u m, polarity 0x%02X)\n",
+    std::fprintf(stderr, "axisd: drive node %u operational (rated torque %u mN or mN*m, polarity 0x%02X)\n",
                  b.master->config().drive_node, b.master->rated_torque_milli(), b.master->polarity());
   } else {
     std::fprintf(stderr, "axisd: drive boot failed: %s, object 0x%04X:%02X, abort code 0x%08X (%s)\n",
