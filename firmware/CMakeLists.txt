@@ -2,6 +2,7 @@
 add_library(axis_firmware STATIC
   src/axis.cpp
   src/axis_node.cpp
+  src/handoff.cpp
   src/identification.cpp
   src/params.cpp
   src/shipped.cpp

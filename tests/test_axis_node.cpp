@@ -126,6 +126,7 @@ TEST_CASE("node: soft limits refuse a target and keep the old one", "[node]") {
   rig.request(protocol::encode_move(Rig::kNode, 1500));
   const Reply r = rig.request(protocol::encode_move(Rig::kNode, 2001));
   CHECK(r.error == ErrorCode::outside_soft_limits);
+  rig.ticks(1);  // the tick carries out the queued MOVE at its start
   CHECK(rig.node.profile().target_counts() == 1500);
   // A lower limit above the upper one is refused as a whole.
   const Reply bad =
@@ -148,6 +149,8 @@ TEST_CASE("node: parameters refused by the stability certificate change nothing"
   CHECK(g.value.as_float() == kp);
   const Reply ok = rig.request(protocol::encode_set_param(Rig::kNode, ParamId::fo_pos, ParamValue::of_float(18.0F)));
   CHECK(ok.kind == Reply::Kind::param_value);
+  CHECK(rig.ax.params().compensator.fo_pos != 18.0F);  // prepared in the main loop, taken over by the next tick
+  rig.ticks(1);
   CHECK(rig.ax.params().compensator.fo_pos == 18.0F);
 }
 

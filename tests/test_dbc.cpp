@@ -362,8 +362,8 @@ TEST_CASE("dbc: value tables name the firmware's states, faults, errors and kind
     CHECK(dfault->values.at(i) == hal::to_string(static_cast<hal::DriveFault>(i)));
   }
   const Signal* err = msg(Command::error).find("error_code");
-  for (int i = 0; i <= static_cast<int>(ErrorCode::remote_frame); ++i) {
+  for (int i = 0; i <= static_cast<int>(ErrorCode::busy); ++i) {
     CHECK(err->values.at(i) == to_string(static_cast<ErrorCode>(i)));
   }
-  CHECK(err->values.size() == static_cast<std::size_t>(ErrorCode::remote_frame) + 1);
+  CHECK(err->values.size() == static_cast<std::size_t>(ErrorCode::busy) + 1);
 }

@@ -77,7 +77,7 @@ bool fits_number_type(const AxisParams& p) noexcept {
 }  // namespace
 
 template <typename N>
-ParamError BasicAxis<N>::configure(const AxisParams& requested) noexcept {
+ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) const noexcept {
   // The certificate must hold for the delay the backend really adds (docs/cia402.md): never for less.
   AxisParams p = requested;
   const int backend_delay = drive_.transport_delay_ticks();
@@ -85,22 +85,39 @@ ParamError BasicAxis<N>::configure(const AxisParams& requested) noexcept {
   const ParamError e = validate(p);
   if (e != ParamError::ok) return e;
   if (!fits_number_type<N>(p)) return ParamError::fixed_range;
-  stop_identification(IdentAbort::reconfigured);  // it planned with the old scale, rate and limits
-  params_ = p;
+  out.params = p;
   // The law in counts and counts per velocity window (control_law.hpp): scale the SI gains once, here.
   const float window = static_cast<float>(p.velocity.window_ticks);
-  law_.kp_per_count = N::gain(p.gains.kp * p.metres_per_count);
-  law_.kd_per_cpw = N::gain(p.gains.kd * p.metres_per_count * p.control_rate_hz / window);
-  law_.target_band_counts = p.target_band_counts;
-  law_.u_zero_band = N::value(p.u_zero_band);
-  law_.neg_u_zero_band = N::value(-p.u_zero_band);
-  law_.torque_limit = N::value(p.torque_limit);
-  law_.neg_torque_limit = N::value(-p.torque_limit);
-  cpw_to_mps_ = p.metres_per_count * p.control_rate_hz / window;
-  compensator_.configure(p.compensator, p.control_rate_hz, 1.0F / cpw_to_mps_, p.stability.delay_ticks);
-  delayed_ = compensator_.delayed();
-  estimator_.configure(p.velocity);
+  out.law.kp_per_count = N::gain(p.gains.kp * p.metres_per_count);
+  out.law.kd_per_cpw = N::gain(p.gains.kd * p.metres_per_count * p.control_rate_hz / window);
+  out.law.target_band_counts = p.target_band_counts;
+  out.law.u_zero_band = N::value(p.u_zero_band);
+  out.law.neg_u_zero_band = N::value(-p.u_zero_band);
+  out.law.torque_limit = N::value(p.torque_limit);
+  out.law.neg_torque_limit = N::value(-p.torque_limit);
+  out.cpw_to_mps = p.metres_per_count * p.control_rate_hz / window;
+  out.compensator.configure(p.compensator, p.control_rate_hz, 1.0F / out.cpw_to_mps, p.stability.delay_ticks);
+  out.delayed = out.compensator.delayed();
   return ParamError::ok;
+}
+
+template <typename N>
+void BasicAxis<N>::apply(const Prepared& c) noexcept {
+  stop_identification(IdentAbort::reconfigured);  // it planned with the old scale, rate and limits
+  params_ = c.params;
+  law_ = c.law;
+  cpw_to_mps_ = c.cpw_to_mps;
+  compensator_ = c.compensator;  // configured and reset by prepare(): no state of the old law carries over
+  delayed_ = c.delayed;
+  estimator_.configure(c.params.velocity);
+}
+
+template <typename N>
+ParamError BasicAxis<N>::configure(const AxisParams& p) noexcept {
+  Prepared c;
+  const ParamError e = prepare(p, c);
+  if (e == ParamError::ok) apply(c);
+  return e;
 }
 
 template <typename N>

@@ -10,59 +10,79 @@ using protocol::Request;
 
 AxisNode::AxisNode(axis::Axis& axis, hal::CanBus& bus, std::uint8_t node_id) noexcept
     : axis_(axis), bus_(bus), node_(node_id) {
+  // Construction is single-context: the axis's configuration as it is becomes the first one.
   config_.axis = axis_.params();
+  settings_ = config_.node;
   profile_.configure(config_.axis.metres_per_count, config_.axis.control_rate_hz);
   profile_.reset(axis_.telemetry().position_counts);
   apply_node_settings();
+  state_seen_.store(static_cast<std::uint8_t>(axis_.state()), std::memory_order_relaxed);
+  predicted_ = axis_.state();
 }
+
+// ---- main loop ----
 
 ErrorCode AxisNode::configure(const protocol::NodeConfig& c, axis::ParamError* detail) noexcept {
   if (detail != nullptr) *detail = axis::ParamError::ok;
   if (!protocol::node_settings_valid(c.node)) return ErrorCode::out_of_range;
-  const axis::ParamError e = axis_.configure(c.axis);
+  if (commands_.free_slots() == 0) return ErrorCode::busy;
+  handoff::preemption_point(handoff::Point::before_prepare);
+  // The spare buffer is the main loop's until publish(): the tick never reads it.
+  PreparedNodeConfig& p = prepared_.write_buffer();
+  const axis::ParamError e = axis_.prepare(c.axis, p.axis);
   if (e != axis::ParamError::ok) {
     if (detail != nullptr) *detail = e;
     return ErrorCode::rejected;
   }
+  p.node = c.node;
   config_ = c;
-  profile_.configure(c.axis.metres_per_count, c.axis.control_rate_hz);
-  apply_node_settings();
+  config_.axis = p.axis.params;  // as the axis will run it (the delay raised to the backend's)
+  handoff::preemption_point(handoff::Point::prepared);
+  prepared_.publish();
+  handoff::preemption_point(handoff::Point::published);
+  // The marker keeps the configuration in order with the commands around it (room was checked above).
+  TickCommand marker;
+  marker.kind = TickCommand::Kind::take_config;
+  (void)post(marker);
   return ErrorCode::none;
 }
 
-void AxisNode::apply_node_settings() noexcept {
-  const float rate = config_.axis.control_rate_hz;
-  const auto& n = config_.node;
-  status_period_ticks_ = 0;
-  if (n.status_rate_hz > 0) {
-    const float period = std::nearbyint(rate / static_cast<float>(n.status_rate_hz));
-    status_period_ticks_ = period < 1.0F ? 1U : static_cast<std::uint32_t>(period);
-  }
-  timeout_ticks_ =
-      static_cast<std::uint32_t>(std::nearbyint(static_cast<float>(n.setpoint_timeout_ms) * rate / 1000.0F));
-  if (n.setpoint_timeout_ms > 0 && timeout_ticks_ == 0) timeout_ticks_ = 1;
-  // A soft limit that moved inside the current target takes effect now: the profile stops at the nearer limit.
-  const std::int32_t t = profile_.target_counts();
-  if (profile_.active() && (t < n.soft_limit_min_counts || t > n.soft_limit_max_counts)) {
-    profile_.move_to(t < n.soft_limit_min_counts ? n.soft_limit_min_counts : n.soft_limit_max_counts,
-                     n.profile_velocity_mps, n.profile_acceleration_mps2);
-  }
+bool AxisNode::post(const TickCommand& c) noexcept {
+  if (!commands_.push(c)) return false;
+  posted_++;
+  handoff::preemption_point(handoff::Point::command_queued);
+  return true;
 }
 
-void AxisNode::send(const hal::CanFrame& f) noexcept {
-  if (bus_.send(f) != hal::CanStatus::ok) counters_.tx_dropped++;
+axis::AxisState AxisNode::predicted_state() noexcept {
+  // Once the tick has carried out everything queued, its state is the truth again (a fault it found included).
+  if (commands_done_.load(std::memory_order_acquire) == posted_) {
+    predicted_ = static_cast<axis::AxisState>(state_seen_.load(std::memory_order_relaxed));
+  }
+  return predicted_;
+}
+
+void AxisNode::reply(const hal::CanFrame& f) noexcept {
+  if (bus_.send(f) != hal::CanStatus::ok) main_counters_.tx_dropped++;
+  handoff::preemption_point(handoff::Point::replied);
 }
 
 void AxisNode::reply_error(ErrorCode e, std::uint8_t command, std::uint8_t param, std::uint8_t detail) noexcept {
-  last_error_ = e;
+  last_error_.store(static_cast<std::uint8_t>(e), std::memory_order_relaxed);
+  // The budget is per tick: it refills when the main loop sees that a tick has run.
+  const std::uint32_t t = ticks_seen_.load(std::memory_order_relaxed);
+  if (t != budget_tick_) {
+    budget_tick_ = t;
+    error_budget_ = kErrorRepliesPerTick;
+  }
   if (error_budget_ <= 0) {
-    counters_.errors_suppressed++;
-    suppressed_since_status_ = true;
+    main_counters_.errors_suppressed++;
+    errors_suppressed_.store(main_counters_.errors_suppressed, std::memory_order_relaxed);
     return;
   }
   error_budget_--;
-  counters_.errors_sent++;
-  send(protocol::encode_error(node_, e, command, param, detail));
+  main_counters_.errors_sent++;
+  reply(protocol::encode_error(node_, e, command, param, detail));
 }
 
 std::uint16_t AxisNode::handle(const hal::CanFrame& f) noexcept {
@@ -70,20 +90,20 @@ std::uint16_t AxisNode::handle(const hal::CanFrame& f) noexcept {
   switch (r.kind) {
     case Request::Kind::ignore: return 0;
     case Request::Kind::conflict:
-      counters_.frames_handled++;
-      counters_.conflicts++;
-      conflict_seen_ = true;
+      main_counters_.frames_handled++;
+      main_counters_.conflicts++;
+      conflict_seen_.store(true, std::memory_order_relaxed);
       return 0;
     case Request::Kind::sync:
-      counters_.frames_handled++;
-      counters_.syncs++;
+      main_counters_.frames_handled++;
+      main_counters_.syncs++;
       return r.sync_ticks;
     case Request::Kind::invalid:
-      counters_.frames_handled++;
+      main_counters_.frames_handled++;
       reply_error(r.error, r.raw_command, r.raw_param);
       return 0;
     case Request::Kind::command:
-      counters_.frames_handled++;
+      main_counters_.frames_handled++;
       command(r, f);
       return 0;
   }
@@ -106,34 +126,34 @@ AxisNode::PollResult AxisNode::poll(int max_frames) noexcept {
 
 void AxisNode::command(const Request& r, const hal::CanFrame& f) noexcept {
   const auto cmd = static_cast<std::uint8_t>(r.command);
+  if (r.command == Command::host_heartbeat) {
+    heartbeats_.store(heartbeats_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
+    return;  // a stream: never answered
+  }
+  if (r.command == Command::get_param) {
+    reply(protocol::encode_param_value(node_, r.param, protocol::get(config_, r.param)));
+    return;
+  }
+  if (r.command == Command::set_param) {
+    set_param(r);
+    return;
+  }
+  const axis::AxisState state = predicted_state();
+  const bool enabled = state == axis::AxisState::enabled || state == axis::AxisState::enabling;
+  TickCommand c;
   switch (r.command) {
     case Command::enable:
-      // Already enabled (or enabling): a running move goes on.
-      if (axis_.state() == axis::AxisState::enabled || axis_.state() == axis::AxisState::enabling) break;
-      if (!axis_.enable()) {
+      if (enabled) break;  // already enabled (or enabling): a running move goes on
+      if (state == axis::AxisState::fault) {
         reply_error(ErrorCode::in_fault, cmd);
         return;
       }
-      // The axis holds the position the drive reports at its first enabled tick (whenever the ENABLE arrives,
-      // before the first feedback too); the profile starts there (tick()).
-      enable_pending_ = true;
-      deferred_move_ = false;
-      ticks_since_heartbeat_ = 0;  // the timeout counts from the enable: a pause while disabled is no timeout
+      c.kind = TickCommand::Kind::enable;
       break;
-    case Command::disable:
-      axis_.disable();
-      enable_pending_ = false;
-      deferred_move_ = false;
-      profile_.reset(axis_.telemetry().position_counts);
-      break;
-    case Command::clear_fault: axis_.clear_fault(); break;
-    case Command::host_heartbeat:
-      heartbeat_seen_ = true;
-      ticks_since_heartbeat_ = 0;
-      timed_out_ = false;
-      return;  // a stream: never answered
+    case Command::disable: c.kind = TickCommand::Kind::disable; break;
+    case Command::clear_fault: c.kind = TickCommand::Kind::clear_fault; break;
     case Command::move: {
-      if (axis_.state() != axis::AxisState::enabled && axis_.state() != axis::AxisState::enabling) {
+      if (!enabled) {
         reply_error(ErrorCode::not_enabled, cmd);
         return;
       }
@@ -142,27 +162,34 @@ void AxisNode::command(const Request& r, const hal::CanFrame& f) noexcept {
         reply_error(ErrorCode::outside_soft_limits, cmd);
         return;
       }
-      const float v = r.max_velocity_mps > 0.0F ? r.max_velocity_mps : n.profile_velocity_mps;
-      const float a = r.max_acceleration_mps2 > 0.0F ? r.max_acceleration_mps2 : n.profile_acceleration_mps2;
-      if (enable_pending_) {  // planned from the hold position at the first enabled tick
-        deferred_move_ = true;
-        deferred_target_ = r.target_counts;
-        deferred_v_ = v;
-        deferred_a_ = a;
-      } else {
-        profile_.move_to(r.target_counts, v, a);
-      }
-      move_pending_ = true;
-      move_pending_info_ = {true, f.timestamp_ns, 0, axis_.telemetry().tick};
+      c.kind = TickCommand::Kind::move;
+      c.target_counts = r.target_counts;
+      c.max_velocity_mps = r.max_velocity_mps > 0.0F ? r.max_velocity_mps : n.profile_velocity_mps;
+      c.max_acceleration_mps2 = r.max_acceleration_mps2 > 0.0F ? r.max_acceleration_mps2 : n.profile_acceleration_mps2;
+      c.frame_timestamp_ns = f.timestamp_ns;
+      c.frame_tick = ticks_seen_.load(std::memory_order_relaxed);
       break;
     }
-    case Command::get_param:
-      send(protocol::encode_param_value(node_, r.param, protocol::get(config_, r.param)));
-      return;
-    case Command::set_param: set_param(r); return;
     default: reply_error(ErrorCode::unknown_command, cmd); return;
   }
-  send(protocol::encode_ack(node_, cmd));
+  if (!(r.command == Command::enable && enabled)) {
+    if (!post(c)) {
+      reply_error(ErrorCode::busy, cmd);
+      return;
+    }
+    // What the queued command will make of the state (the tick re-checks when it carries it out).
+    switch (c.kind) {
+      case TickCommand::Kind::enable: predicted_ = axis::AxisState::enabling; break;
+      case TickCommand::Kind::disable:
+        if (predicted_ != axis::AxisState::fault) predicted_ = axis::AxisState::disabled;
+        break;
+      case TickCommand::Kind::clear_fault:
+        if (predicted_ == axis::AxisState::fault) predicted_ = axis::AxisState::disabled;
+        break;
+      default: break;
+    }
+  }
+  reply(protocol::encode_ack(node_, cmd));
 }
 
 void AxisNode::set_param(const Request& r) noexcept {
@@ -172,11 +199,17 @@ void AxisNode::set_param(const Request& r) noexcept {
   ErrorCode e = ErrorCode::none;
   if (protocol::is_node_setting(r.param)) {
     // Not the law's: reconfiguring the axis would reset its estimator and the learned break-away mid-move.
-    if (protocol::node_settings_valid(candidate.node)) {
-      config_.node = candidate.node;
-      apply_node_settings();
-    } else {
+    if (!protocol::node_settings_valid(candidate.node)) {
       e = ErrorCode::out_of_range;
+    } else {
+      TickCommand c;
+      c.kind = TickCommand::Kind::node_settings;
+      c.settings = candidate.node;
+      if (post(c)) {
+        config_.node = candidate.node;
+      } else {
+        e = ErrorCode::busy;
+      }
     }
   } else {
     e = configure(candidate, &detail);
@@ -186,13 +219,128 @@ void AxisNode::set_param(const Request& r) noexcept {
     reply_error(e, cmd, static_cast<std::uint8_t>(r.param), static_cast<std::uint8_t>(detail));
     return;
   }
-  send(protocol::encode_param_value(node_, r.param, protocol::get(config_, r.param)));
+  reply(protocol::encode_param_value(node_, r.param, protocol::get(config_, r.param)));
+}
+
+MoveApplied AxisNode::take_move_applied() noexcept {
+  MoveApplied m;
+  if (!moves_applied_.pop(m)) m.valid = false;
+  return m;
+}
+
+NodeCounters AxisNode::counters() const noexcept {
+  NodeCounters c = main_counters_;
+  c.timeouts = tick_counters_.timeouts;
+  c.configs_taken = tick_counters_.configs_taken;
+  c.commands_applied = tick_counters_.commands_applied;
+  c.tx_dropped += tick_counters_.tx_dropped;
+  return c;
+}
+
+// ---- tick ----
+
+void AxisNode::send(const hal::CanFrame& f) noexcept {
+  if (bus_.send(f) != hal::CanStatus::ok) tick_counters_.tx_dropped++;
+}
+
+void AxisNode::apply_node_settings() noexcept {
+  const float rate = axis_.params().control_rate_hz;
+  const auto& n = settings_;
+  status_period_ticks_ = 0;
+  if (n.status_rate_hz > 0) {
+    const float period = std::nearbyint(rate / static_cast<float>(n.status_rate_hz));
+    status_period_ticks_ = period < 1.0F ? 1U : static_cast<std::uint32_t>(period);
+  }
+  timeout_ticks_ =
+      static_cast<std::uint32_t>(std::nearbyint(static_cast<float>(n.setpoint_timeout_ms) * rate / 1000.0F));
+  if (n.setpoint_timeout_ms > 0 && timeout_ticks_ == 0) timeout_ticks_ = 1;
+  // A soft limit that moved inside the current target takes effect now: the profile stops at the nearer limit.
+  const std::int32_t t = profile_.target_counts();
+  if (profile_.active() && (t < n.soft_limit_min_counts || t > n.soft_limit_max_counts)) {
+    profile_.move_to(t < n.soft_limit_min_counts ? n.soft_limit_min_counts : n.soft_limit_max_counts,
+                     n.profile_velocity_mps, n.profile_acceleration_mps2);
+  }
+}
+
+void AxisNode::carry_out(const TickCommand& c) noexcept {
+  const axis::AxisState s = axis_.state();
+  const bool enabled = s == axis::AxisState::enabled || s == axis::AxisState::enabling;
+  switch (c.kind) {
+    case TickCommand::Kind::take_config: {
+      // The newest configuration published (a later one may have replaced this marker's: its marker then finds
+      // nothing new). One copy, then every derived value from it.
+      const PreparedNodeConfig* p = prepared_.take();
+      if (p == nullptr) return;
+      axis_.apply(p->axis);
+      settings_ = p->node;
+      profile_.configure(p->axis.params.metres_per_count, p->axis.params.control_rate_hz);
+      apply_node_settings();
+      tick_counters_.configs_taken++;
+      return;
+    }
+    case TickCommand::Kind::node_settings:
+      settings_ = c.settings;
+      apply_node_settings();
+      return;
+    case TickCommand::Kind::enable:
+      if (enabled || !axis_.enable()) return;  // a fault found since the ACK wins
+      // The axis holds the position the drive reports at its first enabled tick (whenever the ENABLE arrives,
+      // before the first feedback too); the profile starts there (tick()).
+      enable_pending_ = true;
+      deferred_move_ = false;
+      ticks_since_heartbeat_ = 0;  // the timeout counts from the enable: a pause while disabled is no timeout
+      return;
+    case TickCommand::Kind::disable:
+      axis_.disable();
+      enable_pending_ = false;
+      deferred_move_ = false;
+      profile_.reset(axis_.telemetry().position_counts);
+      return;
+    case TickCommand::Kind::clear_fault: axis_.clear_fault(); return;
+    case TickCommand::Kind::move: {
+      if (!enabled) return;  // the axis faulted or was disabled since the ACK
+      // The soft limits the tick runs (a parameter write may have narrowed them since the MOVE was checked).
+      std::int32_t target = c.target_counts;
+      if (target < settings_.soft_limit_min_counts) target = settings_.soft_limit_min_counts;
+      if (target > settings_.soft_limit_max_counts) target = settings_.soft_limit_max_counts;
+      if (enable_pending_) {  // planned from the hold position at the first enabled tick
+        deferred_move_ = true;
+        deferred_target_ = target;
+        deferred_v_ = c.max_velocity_mps;
+        deferred_a_ = c.max_acceleration_mps2;
+      } else {
+        profile_.move_to(target, c.max_velocity_mps, c.max_acceleration_mps2);
+      }
+      move_pending_ = true;
+      move_pending_info_ = {true, c.frame_timestamp_ns, 0, c.frame_tick};
+      return;
+    }
+  }
+}
+
+void AxisNode::take_over() noexcept {
+  // Everything queued, in order: at most kCommandQueueDepth, each a few hundred instructions at most.
+  TickCommand c;
+  std::uint32_t done = commands_done_.load(std::memory_order_relaxed);
+  while (commands_.pop(c)) {
+    carry_out(c);
+    done++;
+    tick_counters_.commands_applied++;
+  }
+  commands_done_.store(done, std::memory_order_release);
+  const std::uint32_t hb = heartbeats_.load(std::memory_order_acquire);
+  if (hb != heartbeats_taken_) {
+    heartbeats_taken_ = hb;
+    heartbeat_seen_ = true;
+    ticks_since_heartbeat_ = 0;
+    timed_out_ = false;
+  }
 }
 
 void AxisNode::fire_timeout() noexcept {
   timed_out_ = true;
-  counters_.timeouts++;
-  switch (config_.node.timeout_action) {
+  tick_counters_.timeouts++;
+  switch (settings_.timeout_action) {
     case protocol::TimeoutAction::hold: profile_.stop(); break;
     case protocol::TimeoutAction::disable:
       axis_.disable();
@@ -206,7 +354,7 @@ void AxisNode::fire_timeout() noexcept {
 }
 
 void AxisNode::tick() noexcept {
-  error_budget_ = kErrorRepliesPerTick;
+  take_over();
   const bool enabled = axis_.state() == axis::AxisState::enabled;
   if (enabled && !enable_pending_ && profile_.active()) axis_.set_target_counts(profile_.step());
   axis_.tick();
@@ -224,8 +372,9 @@ void AxisNode::tick() noexcept {
   }
   if (move_pending_) {
     move_pending_ = false;
-    move_applied_ = move_pending_info_;
-    move_applied_.tick = axis_.telemetry().tick;
+    MoveApplied m = move_pending_info_;
+    m.tick = axis_.telemetry().tick;
+    (void)moves_applied_.push(m);  // full: the main loop has not read the older ones; they are statistics
   }
   if (axis_.state() != axis::AxisState::enabled && !deferred_move_) profile_.reset(axis_.telemetry().position_counts);
   send_drive_status_if_changed();
@@ -238,6 +387,8 @@ void AxisNode::tick() noexcept {
   if (ticks_ % kHeartbeatPeriodTicks == 0) {
     send(protocol::encode_heartbeat(node_, static_cast<std::uint8_t>(axis_.state()), heartbeat_counter_++));
   }
+  state_seen_.store(static_cast<std::uint8_t>(axis_.state()), std::memory_order_relaxed);
+  ticks_seen_.store(ticks_, std::memory_order_release);
 }
 
 void AxisNode::send_status() noexcept {
@@ -248,7 +399,7 @@ void AxisNode::send_status() noexcept {
   }
   send(protocol::encode_status(node_, status()));
   send(protocol::encode_motion(node_, motion()));
-  suppressed_since_status_ = false;
+  suppressed_at_status_ = errors_suppressed_.load(std::memory_order_relaxed);
 }
 
 void AxisNode::send_drive_status_if_changed() noexcept {
@@ -273,21 +424,17 @@ protocol::Status AxisNode::status() const noexcept {
   }
   if (timed_out_) flags |= protocol::kFlagHostTimeout;
   if (bus_.bus_state() != hal::BusState::error_active) flags |= protocol::kFlagBusWarning;
-  if (conflict_seen_) flags |= protocol::kFlagNodeConflict;
-  if (suppressed_since_status_) flags |= protocol::kFlagErrorsSuppressed;
-  return {static_cast<std::uint8_t>(axis_.state()), static_cast<std::uint8_t>(axis_.fault()), flags, last_error_,
-          t.position_counts};
+  if (conflict_seen_.load(std::memory_order_relaxed)) flags |= protocol::kFlagNodeConflict;
+  if (errors_suppressed_.load(std::memory_order_relaxed) != suppressed_at_status_) {
+    flags |= protocol::kFlagErrorsSuppressed;
+  }
+  return {static_cast<std::uint8_t>(axis_.state()), static_cast<std::uint8_t>(axis_.fault()), flags,
+          static_cast<ErrorCode>(last_error_.load(std::memory_order_relaxed)), t.position_counts};
 }
 
 protocol::Motion AxisNode::motion() const noexcept {
   const auto& t = axis_.telemetry();
   return {t.velocity_mps, t.law.u, t.law.u_c, static_cast<std::uint16_t>(t.tick & 0xFFFFU)};
-}
-
-MoveApplied AxisNode::take_move_applied() noexcept {
-  const MoveApplied m = move_applied_;
-  move_applied_.valid = false;
-  return m;
 }
 
 }  // namespace firmware::node

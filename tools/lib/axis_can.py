@@ -24,7 +24,7 @@ FAULTS = ["none", "feedback_invalid", "non_finite_output", "host_timeout", "driv
           "drive_feedback_timeout", "drive_boot_failed", "drive_bus_off", "drive_enable_timeout", "drive_state_lost"]
 DRIVE_IFACE = os.environ.get("AXIS_DRIVE_IFACE", "vcan1")  # the drive's own bus (docs/cia402.md)
 ERRORS = ["none", "wrong_length", "unknown_command", "unknown_parameter", "out_of_range", "not_finite",
-          "not_enabled", "outside_soft_limits", "rejected", "read_only", "in_fault", "remote_frame"]
+          "not_enabled", "outside_soft_limits", "rejected", "read_only", "in_fault", "remote_frame", "busy"]
 FLAG_AT_TARGET = 0x02
 FLAG_ERRORS_SUPPRESSED = 0x20
 PARAM = {"kp": 0, "kd": 1, "fo_pos": 3, "soft_limit_max_counts": 10, "status_rate_hz": 12, "protocol_version": 31}

@@ -76,6 +76,7 @@ const char* to_string(ErrorCode e) noexcept {
     case ErrorCode::read_only: return "read_only";
     case ErrorCode::in_fault: return "in_fault";
     case ErrorCode::remote_frame: return "remote_frame";
+    case ErrorCode::busy: return "busy";
   }
   return "unknown";
 }

@@ -51,16 +51,39 @@ struct Telemetry {
   hal::DriveStatus drive{};  // the drive's status at this tick (kept as it was when a drive fault was latched)
 };
 
+// A parameter set validated (stability certificate included) and turned into what the tick runs: prepared in the
+// main loop, taken over by the tick with BasicAxis::apply (docs/architecture.md "Contexts").
+template <typename N>
+struct PreparedConfig {
+  AxisParams params{};
+  LawConfig<N> law{};
+  float cpw_to_mps = 0.0F;  // one count per velocity window, in m/s
+  control::Compensator<N> compensator{};
+  bool delayed = false;  // the tick runs control_law_delayed (proposed-sampled at d >= 1)
+};
+
 // N: the number policy of the control path (control/numeric.hpp). `Axis` is the build's default.
+//
+// Contexts: every member that changes the axis (configure/apply, enable, disable, clear_fault, raise_fault, the
+// targets, the identification, tick) belongs to the tick's context and calls the drive; prepare() is the one that
+// the main loop calls. A single-context runner (axis-sim, the tests) may call them all in turn; on the MCU the node
+// (AxisNode) hands the main loop's requests to the tick.
 template <typename N>
 class BasicAxis {
  public:
   using V = typename N::Value;
+  using Prepared = PreparedConfig<N>;
   explicit BasicAxis(hal::Drive& drive) noexcept;
 
-  // Validates and applies a parameter set; on error nothing changes. Applying one aborts a running identification.
-  // The stability certificate is computed for at least the drive's transport delay: params().stability.delay_ticks
+  // Main-loop side: validates a parameter set and computes everything the tick needs from it (the stability
+  // certificate too), into `out`; reads nothing the tick writes. On error `out` is unspecified. The certificate is
+  // computed for at least the drive's transport delay (a constant of the backend): out.params.stability.delay_ticks
   // is max(p.stability.delay_ticks, drive.transport_delay_ticks()).
+  ParamError prepare(const AxisParams& p, Prepared& out) const noexcept;
+  // Tick side: takes over a prepared configuration (a copy, no validation left to do). It aborts a running
+  // identification and resets the compensator's state, as a new law must.
+  void apply(const Prepared& c) noexcept;
+  // prepare() then apply(), in one context; on error nothing changes.
   ParamError configure(const AxisParams& p) noexcept;
   [[nodiscard]] const AxisParams& params() const noexcept { return params_; }
 
@@ -109,7 +132,7 @@ class BasicAxis {
   AxisState state_ = AxisState::disabled;
   Fault fault_ = Fault::none;
   bool hold_on_next_tick_ = false;
-  bool delayed_ = false;  // the tick runs control_law_delayed (proposed-sampled at d >= 1, set by configure)
+  bool delayed_ = false;  // the tick runs control_law_delayed (proposed-sampled at d >= 1, set by apply)
   std::int32_t target_counts_ = 0;
   Telemetry telemetry_{};
 };

@@ -56,6 +56,7 @@ enum class ErrorCode : std::uint8_t {
   read_only = 9,            // set_param on a read-only parameter
   in_fault = 10,            // enable while faulted (clear_fault first)
   remote_frame = 11,        // an RTR frame addressed to the node
+  busy = 12,                // the node's command queue is full (more commands between two ticks than it holds)
 };
 const char* to_string(ErrorCode e) noexcept;
 
