@@ -1,7 +1,20 @@
 // A CAN bus as the firmware sees it: non-blocking send and receive of classic CAN 2.0 frames (with room for CAN FD),
 // receive filters, and the controller's bus state. Backends: hal::socketcan::SocketCanBus (Linux raw sockets),
-// sim_hal::LoopbackBus (in process, for tests), later the MCU's bxCAN. Every call is bounded and never blocks: the
-// firmware polls the bus between ticks or in bounded steps, never inside the control law.
+// sim_hal::LoopbackBus (in process, for tests), hal::stm32::BxCan (the MCU's controllers). Every call is bounded
+// and never blocks: the firmware polls the bus between ticks or in bounded steps, never inside the control law.
+//
+// Contexts (docs/architecture.md "Contexts"). On the MCU the tick runs in a timer interrupt that preempts the main
+// loop anywhere, so each call says from where it may be made:
+//   send()          interrupt-safe: the tick (status frames, the drive's SYNC and RPDO) and the main loop (replies)
+//                   may both send on one bus, the tick preempting a send of the main loop. A backend must make
+//                   that safe WITHOUT masking the tick's interrupt (bxCAN: a software queue per context, emptied
+//                   into the mailboxes by the transmit interrupt; SocketCAN: write(2) is atomic per frame).
+//   receive()       one context per bus, never two: the main loop on the protocol bus, the tick on the drive's bus.
+//   set_filters()   the context that receives, before receiving starts or between two receive() calls (bxCAN
+//                   takes the filters into filter-init mode; SocketCAN calls setsockopt).
+//   bus_state(), counters()   any context: reads of the controller's state (a snapshot; counters may be one frame
+//                   apart from each other).
+// sim_hal::LoopbackBus is for single-threaded tests and simulations: every call from one thread.
 #pragma once
 
 #include <array>

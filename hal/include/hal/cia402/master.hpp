@@ -1,8 +1,12 @@
 // The axis controller as CANopen master of its CiA 402 servo drive in cyclic synchronous torque mode (CST, mode 10),
 // behind hal::Drive. Portable (no OS, heap, exceptions): it runs on hal::CanBus, on Linux (axisd) and on the MCU.
 //
-// Contexts (docs/cia402.md):
-//   poll(max_frames)  main loop / between ticks: takes frames from the drive bus (SDO responses, heartbeat, EMCY,
+// Calls, in the order of a control period (docs/cia402.md). Every call belongs to ONE context, the tick's: the
+// master and its bus are never touched from the main loop (on the MCU the drive has its own bus, CAN2, received
+// in the tick). axisd's loop runs begin_cycle(), waits up to its TPDO window polling, then ticks; the MCU's timer
+// interrupt runs poll() (the TPDOs of the last SYNC, already in the FIFO), the tick, then begin_cycle(): the same
+// calls with the same meaning, one period of transport delay either way.
+//   poll(max_frames)  the tick's context, before the tick: takes frames from the drive bus (SDO responses, heartbeat, EMCY,
 //                     TPDOs) and advances the boot sequence. Bounded by max_frames.
 //   begin_cycle()     at the start of every control period: timeouts (SDO, heartbeat, enable), then SYNC (once
 //                     operational). The drive answers with its TPDO(s), sampled at this SYNC.
