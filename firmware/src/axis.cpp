@@ -217,8 +217,12 @@ void BasicAxis<N>::tick() noexcept {
     if (fb.valid) telemetry_.position_counts = fb.position_counts;
     return;
   }
-  // A drive that is still booting has no sample yet: wait (an enable() waits with it), commanding 0.
-  const bool booting = ds.state == hal::DriveState::not_ready &&
+  // A drive that is still booting, or that has booted but sent no sample yet (the MCU's tick reads before its first
+  // SYNC), has nothing to run on: wait (an enable() waits with it), commanding 0. The drive's own feedback timeout
+  // faults it if the samples never come.
+  if (ds.state == hal::DriveState::not_ready) awaiting_sample_ = true;
+  if (fb.valid) awaiting_sample_ = false;
+  const bool booting = awaiting_sample_ &&
                        (state_ == AxisState::disabled || state_ == AxisState::enabling || state_ == AxisState::fault);
   if (!fb.valid && booting) {
     drive_.command_torque(0.0F);

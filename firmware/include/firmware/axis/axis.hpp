@@ -132,7 +132,8 @@ class BasicAxis {
   AxisState state_ = AxisState::disabled;
   Fault fault_ = Fault::none;
   bool hold_on_next_tick_ = false;
-  bool delayed_ = false;  // the tick runs control_law_delayed (proposed-sampled at d >= 1, set by apply)
+  bool awaiting_sample_ = false;  // the drive was not ready and has sent no valid sample since
+  bool delayed_ = false;          // the tick runs control_law_delayed (proposed-sampled at d >= 1, set by apply)
   std::int32_t target_counts_ = 0;
   Telemetry telemetry_{};
 };
