@@ -14,6 +14,7 @@ add_compile_options(-Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conver
 add_compile_options(-ffp-contract=off)
 
 add_subdirectory(hal)
+add_subdirectory(hal/stm32/bxcan)
 add_subdirectory(firmware)
 
 if(AXIS_FIRMWARE_ONLY)
