@@ -146,8 +146,10 @@ TEST_CASE("bxcan bit timing table for 500k 250k and 125k", "[bxcan]") {
   struct Row {
     std::uint32_t bitrate;
     unsigned prescaler, tq, permille;
+    std::uint32_t btr;
   };
-  const Row rows[] = {{500'000, 6, 14, 857}, {250'000, 12, 14, 857}, {125'000, 21, 16, 875}};
+  const Row rows[] = {
+      {500'000, 6, 14, 857, 0x011A0005U}, {250'000, 12, 14, 857, 0x011A000BU}, {125'000, 21, 16, 875, 0x011C0014U}};
   for (const Row& r : rows) {
     INFO(r.bitrate);
     const auto t = compute_bit_timing(bx::kApb1Hz, r.bitrate);
@@ -155,6 +157,7 @@ TEST_CASE("bxcan bit timing table for 500k 250k and 125k", "[bxcan]") {
     CHECK(t->prescaler == r.prescaler);
     CHECK(t->tq_per_bit() == r.tq);
     CHECK(t->sample_point_permille() == r.permille);
+    CHECK(t->btr() == r.btr);
     CHECK(bx::kApb1Hz / (t->prescaler * t->tq_per_bit()) == r.bitrate);
     CHECK(bx::kApb1Hz % (t->prescaler * t->tq_per_bit()) == 0);
     CHECK((t->bs1 >= 1 && t->bs1 <= 16 && t->bs2 >= 2 && t->bs2 <= 8 && t->sjw >= 1 && t->sjw <= 4));
