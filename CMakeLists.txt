@@ -3,6 +3,16 @@ project(friction_axis VERSION 0.1.0 LANGUAGES CXX)
 
 # AXIS_FIRMWARE_ONLY: build just the portable firmware core (used for the arm-none-eabi portability check).
 option(AXIS_FIRMWARE_ONLY "Build only the portable firmware core" OFF)
+# AXIS_IMAGE: an STM32F405 image (arm-none-eabi) instead of the host tools: "can" (the flash image: the CAN runner
+# skeleton) or "emu" (the emulator image for QEMU netduinoplus2: the axis against the simulated plant).
+set(AXIS_IMAGE "" CACHE STRING "STM32F405 image to build: can, emu, or empty for none")
+set_property(CACHE AXIS_IMAGE PROPERTY STRINGS "" can emu)
+if(AXIS_IMAGE AND NOT AXIS_IMAGE MATCHES "^(can|emu)$")
+  message(FATAL_ERROR "AXIS_IMAGE must be can, emu or empty, not '${AXIS_IMAGE}'")
+endif()
+# QEMU's -icount shift for the emulator image and its test: one instruction = 2^shift ns of virtual time. The image
+# converts SysTick counts to instructions with it, so the run must use the same value (docs/performance.md).
+set(AXIS_EMU_ICOUNT_SHIFT 3 CACHE STRING "QEMU -icount shift the emulator image is measured with")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -16,6 +26,12 @@ add_compile_options(-ffp-contract=off)
 add_subdirectory(hal)
 add_subdirectory(firmware)
 
+if(AXIS_IMAGE)
+  add_subdirectory(hal/stm32)
+  add_subdirectory(sim_hal)
+  add_subdirectory(tools/axis_image)
+  return()
+endif()
 if(AXIS_FIRMWARE_ONLY)
   return()
 endif()
