@@ -12,7 +12,7 @@ if(AXIS_IMAGE AND NOT AXIS_IMAGE MATCHES "^(can|emu)$")
 endif()
 # QEMU's -icount shift for the emulator image and its test: one instruction = 2^shift ns of virtual time. The image
 # converts SysTick counts to instructions with it, so the run must use the same value (docs/performance.md).
-set(AXIS_EMU_ICOUNT_SHIFT 3 CACHE STRING "QEMU -icount shift the emulator image is measured with")
+set(AXIS_EMU_ICOUNT_SHIFT 2 CACHE STRING "QEMU -icount shift the emulator image is measured with")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -48,4 +48,5 @@ add_subdirectory(bench)
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
+  add_subdirectory(tests/emu)
 endif()

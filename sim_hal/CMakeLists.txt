@@ -4,13 +4,19 @@ if(AXIS_IMAGE)
   add_library(axis_sim_plant STATIC src/plant.cpp src/sim_drive.cpp)
   target_include_directories(axis_sim_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(axis_sim_plant PUBLIC axis_hal)
-  return()
+  set(emu_plant axis_sim_plant)
+else()
+  add_library(axis_sim_hal
+    src/plant.cpp
+    src/sim_drive.cpp
+    src/loopback_can.cpp
+    src/cia402_drive_node.cpp)
+  target_include_directories(axis_sim_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(axis_sim_hal PUBLIC axis_hal)
+  set(emu_plant axis_sim_hal)
 endif()
 
-add_library(axis_sim_hal
-  src/plant.cpp
-  src/sim_drive.cpp
-  src/loopback_can.cpp
-  src/cia402_drive_node.cpp)
-target_include_directories(axis_sim_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(axis_sim_hal PUBLIC axis_hal)
+# The emulator image's scenarios and their runner: one source for the image and its host twin (tools/emu_cases).
+add_library(axis_emu_cases STATIC src/emu_cases.cpp)
+target_link_libraries(axis_emu_cases PUBLIC ${emu_plant} axis_firmware)
+target_compile_options(axis_emu_cases PRIVATE -fno-exceptions -fno-rtti)
