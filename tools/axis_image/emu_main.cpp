@@ -77,8 +77,11 @@ void print_stat(const char* what, const char* name, const Stat& s) {
   l.str("cost ").str(name).str(" ").str(what).str(" instructions min ");
   l.fixed1(s.min / g_counts_per_instruction).str(" mean ").fixed1(s.sum / s.n / g_counts_per_instruction);
   l.str(" max ").fixed1(s.max / g_counts_per_instruction);
-  // At one instruction per cycle, the share of the 1 ms period at 168 MHz (instructions, not cycles).
-  l.str(" load_pct ").fixed1(s.sum / s.n / g_counts_per_instruction / 168000.0 * 100.0).end();
+  // At one instruction per cycle, the share of the 1 ms period at 168 MHz (instructions, not cycles), in 0.01 %.
+  const auto hundredths = static_cast<std::int32_t>(s.sum / s.n / g_counts_per_instruction / 168000.0 * 1e4 + 0.5);
+  const char frac[4] = {'.', static_cast<char>('0' + hundredths / 10 % 10), static_cast<char>('0' + hundredths % 10),
+                        '\0'};
+  l.str(" load_pct ").num(hundredths / 100).str(frac).end();
   stm::semihosting::write0(l.c_str());
 }
 
@@ -113,11 +116,11 @@ int main() {
   if (!stm::systick_start(clk.core_hz, 1000, on_tick)) stm::semihosting::exit(2);
 
   int status = 0;
-  Stat all_isr, all_axis, all_used;
+  Stat all_isr, all_isr_net, all_axis, all_used;
   for (std::size_t i = 0; i < sim_hal::emu::case_count() && status == 0; ++i) {
     const auto& c = sim_hal::emu::case_at(i);
     if (!g_run.start(c, kImageFixed, systick_val)) status = 1;
-    Stat isr, axis, drive, used;
+    Stat isr, isr_net, axis, drive, used;
     std::uint32_t seen = g_done;
     barrier();
     g_ready = true;
@@ -132,6 +135,7 @@ int main() {
       barrier();
       const stm::SystickSample s = stm::systick_last_sample();
       isr.add(s.entry - s.exit);
+      isr_net.add(s.entry - s.exit - g_drive_counts);
       axis.add(g_axis_counts);
       drive.add(g_drive_counts);
       const bool more = g_run.after_tick();
@@ -150,6 +154,7 @@ int main() {
     }
     print_stat("isr", c.name, isr);
     print_stat("axis_tick", c.name, axis);
+    print_stat("isr_without_sim_drive", c.name, isr_net);
     print_stat("sim_drive", c.name, drive);
     print_period(c.name, used);
     all_used.n += used.n;
@@ -159,6 +164,10 @@ int main() {
     all_isr.sum += isr.sum;
     all_isr.min = isr.min < all_isr.min ? isr.min : all_isr.min;
     all_isr.max = isr.max > all_isr.max ? isr.max : all_isr.max;
+    all_isr_net.n += isr_net.n;
+    all_isr_net.sum += isr_net.sum;
+    all_isr_net.min = isr_net.min < all_isr_net.min ? isr_net.min : all_isr_net.min;
+    all_isr_net.max = isr_net.max > all_isr_net.max ? isr_net.max : all_isr_net.max;
     all_axis.n += axis.n;
     all_axis.sum += axis.sum;
     all_axis.min = axis.min < all_axis.min ? axis.min : all_axis.min;
@@ -166,6 +175,7 @@ int main() {
   }
   if (status == 0) {
     print_stat("isr", "all", all_isr);
+    print_stat("isr_without_sim_drive", "all", all_isr_net);
     print_stat("axis_tick", "all", all_axis);
     print_period("all", all_used);
   }

@@ -19,8 +19,10 @@ ensure_packages() {
 
 # The packages every build needs.
 BUILD_PACKAGES=(g++ make cmake catch2 libeigen3-dev python3 python3-matplotlib)
-# What the whole test suite needs on top: the Cortex-M4F cross compiler, valgrind (callgrind benchmark), clang-format.
-TEST_PACKAGES=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev valgrind clang-format libbenchmark-dev)
+# What the whole test suite needs on top: the Cortex-M4F cross compiler (and its libstdc++ for the images), QEMU for
+# the emulator image (tests/emu), valgrind (callgrind benchmark), clang-format.
+TEST_PACKAGES=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev libstdc++-arm-none-eabi-newlib
+  qemu-system-arm valgrind clang-format libbenchmark-dev)
 # The vcan tests on a host that has vcan0: can-utils (candump, cansend), python-can for Debian's /usr/bin/python3, ip.
 VCAN_TEST_PACKAGES=(can-utils python3-can iproute2)
 # tools/vcan-vm (a qemu VM with vcan0, for kernels without CAN) on top: qemu, the initramfs' busybox and cpio, flock.
