@@ -1,7 +1,7 @@
 if(AXIS_IMAGE)
-  # The emulator image's plant: just the plant and the simulated drive, compiled for the target (double in software
-  # on the M4F). Same sources as the host's, same behaviour.
-  add_library(axis_sim_plant STATIC src/plant.cpp src/sim_drive.cpp)
+  # The emulator images' plant: the plant, the simulated drive and the simulated CiA 402 drive (the CAN path's
+  # image), compiled for the target (double in software on the M4F). Same sources as the host's, same behaviour.
+  add_library(axis_sim_plant STATIC src/plant.cpp src/sim_drive.cpp src/cia402_drive_node.cpp)
   target_include_directories(axis_sim_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(axis_sim_plant PUBLIC axis_hal)
   set(emu_plant axis_sim_plant)

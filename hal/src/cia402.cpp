@@ -60,15 +60,26 @@ State next_state(State s, ControlCommand c, bool reset_edge) noexcept {
   return s;
 }
 
-std::int16_t force_to_permille(float u, float kt, std::uint32_t rated_milli, std::uint16_t max_permille) noexcept {
-  if (!std::isfinite(u) || !std::isfinite(kt) || rated_milli == 0) return 0;
-  // In double: float would lose the rounding of large rated torques. This runs once per tick; the M4F emulates
-  // double in software (its cost there is not measured yet: 6/10 measures the image).
-  const double permille = static_cast<double>(kt) * static_cast<double>(u) * 1e6 / static_cast<double>(rated_milli);
-  const double limit = max_permille == 0 || max_permille > 32767 ? 32767.0 : static_cast<double>(max_permille);
-  if (!(permille < limit)) return static_cast<std::int16_t>(limit);  // also +inf from overflow
-  if (!(permille > -limit)) return static_cast<std::int16_t>(-limit);
+TorqueScale torque_scale(float kt, std::uint32_t rated_milli, std::uint16_t max_permille) noexcept {
+  TorqueScale s;
+  if (!std::isfinite(kt) || rated_milli == 0) return s;
+  // In double once (the M4F emulates it): the tick then needs one float multiply per command.
+  s.permille_per_unit = static_cast<float>(static_cast<double>(kt) * 1e6 / static_cast<double>(rated_milli));
+  s.limit = max_permille == 0 || max_permille > 32767 ? 32767.0F : static_cast<float>(max_permille);
+  s.valid = true;
+  return s;
+}
+
+std::int16_t force_to_permille(float u, const TorqueScale& s) noexcept {
+  if (!s.valid || !std::isfinite(u) || u == 0.0F) return 0;  // u = 0 also keeps 0 * inf from making a NaN
+  const float permille = u * s.permille_per_unit;
+  if (!(permille < s.limit)) return static_cast<std::int16_t>(s.limit);  // also +inf from overflow
+  if (!(permille > -s.limit)) return static_cast<std::int16_t>(-s.limit);
   return static_cast<std::int16_t>(std::round(permille));
+}
+
+std::int16_t force_to_permille(float u, float kt, std::uint32_t rated_milli, std::uint16_t max_permille) noexcept {
+  return force_to_permille(u, torque_scale(kt, rated_milli, max_permille));
 }
 
 float permille_to_force_N(std::int16_t permille, std::uint32_t rated_milli) noexcept {

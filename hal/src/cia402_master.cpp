@@ -255,6 +255,7 @@ void Cia402Drive::latch(hal::DriveFault f, std::uint16_t error_code, std::uint32
 }
 
 void Cia402Drive::enter_operational() noexcept {
+  torque_scale_ = torque_scale(config_.kt, rated_milli_, max_permille_);  // 0x6076 and 0x6072 as read at boot
   phase_ = BootPhase::operational;
   phase_age_ = 0;
   enable_age_ = 0;  // an enable() remembered from the boot is timed from here
@@ -570,7 +571,7 @@ void Cia402Drive::command_torque(float command) noexcept {
   cycle_rpdo_ = true;
   const std::uint16_t cw = next_controlword();
   const bool apply = enabled_ && fault_ == hal::DriveFault::none && !resetting_;
-  const std::int16_t torque = apply ? force_to_permille(command, config_.kt, rated_milli_, max_permille_) : 0;
+  const std::int16_t torque = apply ? force_to_permille(command, torque_scale_) : 0;
   hal::CanFrame f;
   f.id = co::rpdo_id(1, config_.drive_node);
   f.len = 4;

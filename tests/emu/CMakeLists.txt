@@ -7,3 +7,10 @@ add_test(NAME emu_matches_host
                  --image float=${PROJECT_SOURCE_DIR}/build/stm32f405-emu/tools/axis_image/axis-emu.elf
                  --image fixed=${PROJECT_SOURCE_DIR}/build/stm32f405-emu-fixed/tools/axis_image/axis-emu.elf)
 set_tests_properties(emu_matches_host PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS emu)
+
+# The CAN path (node, CiA 402 master and simulated drive in one image) against its host twin, float.
+add_test(NAME can_emu_matches_host
+         COMMAND ${PROJECT_SOURCE_DIR}/tools/emu_cases/compare.sh --host $<TARGET_FILE:can-loop-host>
+                 --shift ${AXIS_EMU_ICOUNT_SHIFT}
+                 --image float=${PROJECT_SOURCE_DIR}/build/stm32f405-emu/tools/axis_image/axis-can-emu.elf)
+set_tests_properties(can_emu_matches_host PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS emu)

@@ -13,12 +13,12 @@ namespace {
 
 using Kind = ScriptStep::Kind;
 
-// Enable once the drive has booted (about 60 ticks), a long and a short move each way, a parameter write (the
-// certificate, in the main loop) in the middle of a move, a disable; the second case powers on 10 mm from zero.
+// Enable once the drive has booted (127 ticks), a long and a short move each way, a disable; the second case powers
+// on 10 mm from zero. No parameter writes: the certificate takes the M4F longer than a period, so the tick then
+// preempts the main loop at points the host twin cannot reproduce (the image measures that case on its own).
 constexpr ScriptStep kMoves[] = {
-    {150, Kind::enable, 0},          {200, Kind::move, 3000},  {700, Kind::set_fo_pos, 19000},
-    {1200, Kind::move, -500},        {1700, Kind::move, -480}, {2100, Kind::heartbeat, 0},
-    {2200, Kind::set_fo_pos, 21000}, {2300, Kind::move, 0},    {2900, Kind::disable, 0},
+    {150, Kind::enable, 0},     {200, Kind::move, 3000}, {1200, Kind::move, -500}, {1700, Kind::move, -480},
+    {2100, Kind::heartbeat, 0}, {2300, Kind::move, 0},   {2900, Kind::disable, 0},
 };
 constexpr ScriptStep kOffset[] = {
     {100, Kind::enable, 0},
@@ -35,6 +35,9 @@ sim_hal::Cia402DriveConfig drive_config() noexcept {
   sim_hal::Cia402DriveConfig c;
   c.node_id = CanLoop::kDriveNode;
   c.time_base = sim_hal::TimeBase::sync_count;
+  // The emulator runs the plant in software double: the emulator cases' coarser step (sim_hal/emu_cases.hpp), the
+  // same on host and target.
+  c.plant.max_step_s = 1e-4;
   return c;
 }
 
@@ -79,8 +82,19 @@ bool CanLoop::start(const CanLoopCase& c) noexcept {
   return true;
 }
 
-void CanLoop::tick() noexcept {
-  runner_.tick();
+void CanLoop::tick(Probe probe, TickSplit* split) noexcept {
+  if (probe == nullptr || split == nullptr) {
+    runner_.tick();
+  } else {
+    const std::uint32_t t0 = probe();
+    runner_.drive_frames_in();
+    const std::uint32_t t1 = probe();
+    runner_.node_tick();
+    const std::uint32_t t2 = probe();
+    runner_.sync_out();
+    const std::uint32_t t3 = probe();
+    *split = {t0 - t1, t1 - t2, t2 - t3};
+  }
   const auto& t = node_.axis().telemetry();
   fnv(result_.hash, &t.position_counts, sizeof t.position_counts);
   std::uint32_t bits = 0;
@@ -91,12 +105,15 @@ void CanLoop::tick() noexcept {
   }
 }
 
-bool CanLoop::world() noexcept {
-  // The drive: SYNC (its plant advances a period, it samples and sends its TPDO), the RPDO, SDOs. Before SYNCs
-  // flow its clock runs by a period per tick, for its heartbeat.
+void CanLoop::drive() noexcept {
+  // SYNC (its plant advances a period, it samples and sends its TPDO), the RPDO, SDOs. Before SYNCs flow its clock
+  // runs by a period per tick, for its heartbeat.
   const std::uint64_t syncs = drive_.counters().syncs;
   drive_.poll(64);
   if (drive_.counters().syncs == syncs) drive_.elapse_us(1000);
+}
+
+bool CanLoop::host() noexcept {
   drain_host();
   k_++;
   const auto& t = node_.axis().telemetry();
@@ -106,8 +123,20 @@ bool CanLoop::world() noexcept {
   result_.fault = static_cast<std::uint8_t>(node_.axis().fault());
   if (k_ >= case_->ticks) return false;
   host_step();
-  runner_.service();
+  const std::uint32_t t0 = service_probe_ != nullptr ? service_probe_() : 0U;
+  service_frames_ = runner_.service();
+  service_counts_ = service_probe_ != nullptr ? t0 - service_probe_() : 0U;
   return true;
+}
+
+sim_hal::emu::Line CanLoop::summary() const noexcept {
+  sim_hal::emu::Line l;
+  const CanLoopResult& r = result_;
+  l.str("case ").str(case_ != nullptr ? case_->name : "?").str(" numeric=float ticks=").num(r.ticks);
+  l.str(" final=").num(r.final_counts).str(" boot_ticks=").num(r.boot_ticks).str(" replies=").num(r.replies);
+  l.str(" errors=").num(r.errors).str(" state=").num(r.state).str(" fault=").num(r.fault);
+  l.str(" hash=").hex64(r.hash);
+  return l.end();
 }
 
 void CanLoop::host_step() noexcept {
@@ -124,13 +153,13 @@ void CanLoop::host_step() noexcept {
                                        protocol::ParamValue::of_float(static_cast<float>(s.value) * 1e-3F));
         break;
     }
-    (void)host().send(f);
+    (void)host_port().send(f);
   }
 }
 
 void CanLoop::drain_host() noexcept {
   hal::CanFrame f;
-  while (host().receive(f) == hal::CanStatus::ok) {
+  while (host_port().receive(f) == hal::CanStatus::ok) {
     result_.replies++;
     if (protocol::decode_reply(f).kind == protocol::Reply::Kind::error) result_.errors++;
   }

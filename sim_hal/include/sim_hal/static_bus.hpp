@@ -20,10 +20,14 @@ class StaticBus {
    public:
     hal::CanStatus send(const hal::CanFrame& f) noexcept override {
       if (!hal::is_valid(f)) return hal::CanStatus::invalid_frame;
+      if (peer_->discard_) return hal::CanStatus::ok;  // nothing touched: senders in two contexts stay apart
       counters_.tx_frames++;
       peer_->deliver(f);
       return hal::CanStatus::ok;
     }
+    // A port that nobody reads: frames sent to it are dropped without touching any state, so that two contexts may
+    // send to it at once (the emulator's busy-main-loop measurement).
+    void set_discard(bool on) noexcept { discard_ = on; }
     hal::CanStatus receive(hal::CanFrame& f) noexcept override {
       if (count_ == 0) return hal::CanStatus::would_block;
       f = queue_[head_];
@@ -54,6 +58,7 @@ class StaticBus {
       count_++;
     }
     Port* peer_ = nullptr;
+    bool discard_ = false;
     std::array<hal::CanFrame, Capacity> queue_{};
     std::size_t head_ = 0;
     std::size_t count_ = 0;

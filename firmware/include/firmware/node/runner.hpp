@@ -29,12 +29,20 @@ class ControllerRunner {
   // period's SYNC. The RPDO goes out before the SYNC, so the drive applies it from this SYNC on: the command made
   // from the sample of SYNC n acts from SYNC n+1, one period of transport delay as the certificate assumes.
   void tick() noexcept {
+    drive_frames_in();
+    node_tick();
+    sync_out();
+  }
+  // tick()'s three steps, public so that a benchmark can time each (docs/performance.md); call them in this order.
+  void drive_frames_in() noexcept {
     if (!started_) {
       link_.start();
       started_ = true;
     }
     link_.poll(kDriveFramesPerTick);
-    node_.tick();
+  }
+  void node_tick() noexcept { node_.tick(); }
+  void sync_out() noexcept {
     link_.begin_cycle();
     ticks_.store(ticks_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
   }

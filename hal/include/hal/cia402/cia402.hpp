@@ -115,6 +115,16 @@ State next_state(State s, ControlCommand c, bool reset_edge) noexcept;
 // permille = round(Kt * u * 1e3 / rated_milli * 1e3), to nearest, half away from zero; saturated to
 // +-max_permille (0x6072; 0 or above 32767: saturate at the int16 range only); a non-finite u or a rated torque of 0
 // gives 0 (no torque).
+// Two steps, so that the tick does float only: torque_scale() once (the master, when it has read 0x6076/0x6072 at
+// boot; in double), then force_to_permille(u, scale) per command: round(u * float(Kt * 1e6 / rated_milli)).
+struct TorqueScale {
+  float permille_per_unit = 0.0F;  // Kt * 1e3 / rated_milli * 1e3, rounded to float (inf when it overflows)
+  float limit = 32767.0F;
+  bool valid = false;  // false: a non-finite Kt or a rated torque of 0 (every command gives 0)
+};
+TorqueScale torque_scale(float kt, std::uint32_t rated_milli, std::uint16_t max_permille) noexcept;
+std::int16_t force_to_permille(float u, const TorqueScale& scale) noexcept;
+// Both steps at once (the simulated drive, tests).
 std::int16_t force_to_permille(float u, float kt, std::uint32_t rated_milli, std::uint16_t max_permille) noexcept;
 // The inverse, for the drive side and for telemetry: the force in N (or torque in N*m) of a 0x6071 / 0x6077 value.
 float permille_to_force_N(std::int16_t permille, std::uint32_t rated_milli) noexcept;

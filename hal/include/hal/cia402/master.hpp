@@ -216,6 +216,7 @@ class Cia402Drive final : public hal::Drive {
   std::uint8_t reset_rpdos_ = 0;  // RPDOs sent in the reset: 0 -> bit 7 low, then high
   std::uint32_t reset_age_ = 0;
   std::uint16_t controlword_ = 0;
+  TorqueScale torque_scale_{};  // from Kt, 0x6076 and 0x6072 when the boot completes
 
   // The cycle.
   bool cycle_active_ = false;  // begin_cycle() ran while operational (a SYNC was due)
