@@ -26,6 +26,7 @@ find_package(Catch2 2 REQUIRED)
 
 add_subdirectory(sim_hal)
 add_subdirectory(hal/socketcan)
+add_subdirectory(hal/linux)
 add_subdirectory(tools)
 add_subdirectory(bench)
 

@@ -19,6 +19,7 @@
 #include "firmware/axis/shipped.hpp"
 #include "firmware/node/axis_node.hpp"
 #include "hal/cia402/master.hpp"
+#include "hal/linux/monotonic_clock.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
 #include "options.hpp"
 #include "sim_hal/loopback_can.hpp"
@@ -33,11 +34,9 @@ volatile std::sig_atomic_t g_report = 0;  // SIGUSR1: write the statistics now (
 void on_signal(int) { g_stop = 1; }
 void on_report(int) { g_report = 1; }
 
-std::int64_t now_ns(clockid_t clock) {
-  timespec ts{};
-  clock_gettime(clock, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
-}
+// The loop's arithmetic is signed (deadlines minus now); both clocks stay far below 2^63 ns.
+std::int64_t now_ns() { return static_cast<std::int64_t>(hal::posix::MonotonicClock::monotonic_ns()); }
+std::int64_t realtime_now_ns() { return static_cast<std::int64_t>(hal::posix::MonotonicClock::realtime_ns()); }
 
 timespec to_timespec(std::int64_t ns) {
   timespec ts{};
@@ -101,10 +100,10 @@ constexpr int kDrivePollFrames = 32;
 
 // cia402: waits (up to window_ns) until this cycle's TPDO(s) arrived.
 void wait_feedback(Backend& b, std::int64_t window_ns) {
-  const std::int64_t until = now_ns(CLOCK_MONOTONIC) + window_ns;
+  const std::int64_t until = now_ns() + window_ns;
   b.master->poll(kDrivePollFrames);
   while (!b.master->feedback_ready() && g_stop == 0) {
-    const std::int64_t left = until - now_ns(CLOCK_MONOTONIC);
+    const std::int64_t left = until - now_ns();
     if (left <= 0) break;
     (void)b.drive_bus->wait_readable(left);
     b.master->poll(kDrivePollFrames);
@@ -133,12 +132,12 @@ void boot_drive(Backend& b, double period_s, bool quiet) {
   if (b.master == nullptr) return;
   const auto period_ns = static_cast<std::int64_t>(period_s * 1e9);
   b.master->start();
-  std::int64_t next = now_ns(CLOCK_MONOTONIC) + period_ns;
+  std::int64_t next = now_ns() + period_ns;
   while (g_stop == 0) {
     b.master->poll(kDrivePollFrames);
     const auto phase = b.master->boot_phase();
     if (phase == hal::cia402::BootPhase::operational || phase == hal::cia402::BootPhase::failed) break;
-    const std::int64_t now = now_ns(CLOCK_MONOTONIC);
+    const std::int64_t now = now_ns();
     if (now >= next) {
       b.master->begin_cycle();  // time for the master's timeouts; no SYNC before it is operational
       next += period_ns;
@@ -188,7 +187,7 @@ int poll_until(firmware::node::AxisNode& node, int budget, std::int64_t until_ns
   int n = 0;
   left = false;
   while (n < budget) {
-    if (now_ns(CLOCK_MONOTONIC) >= until_ns) {
+    if (now_ns() >= until_ns) {
       left = true;
       break;
     }
@@ -205,15 +204,15 @@ int poll_until(firmware::node::AxisNode& node, int budget, std::int64_t until_ns
 // queue (or, when that overflows, are dropped by the kernel and counted): a flood costs frames, never the tick.
 void run_realtime(Runner& r, int budget, double duration_s) {
   const auto period_ns = static_cast<std::int64_t>(r.period_s * 1e9);
-  const std::int64_t start = now_ns(CLOCK_MONOTONIC);
+  const std::int64_t start = now_ns();
   const std::int64_t end = duration_s > 0.0 ? start + static_cast<std::int64_t>(duration_s * 1e9) : 0;
   std::int64_t deadline = start + period_ns;
   while (g_stop == 0 && (end == 0 || deadline <= end)) {
     const timespec ts = to_timespec(deadline);
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && g_stop == 0) {
     }
-    const std::int64_t woke = now_ns(CLOCK_MONOTONIC);
-    const std::int64_t woke_rt = now_ns(CLOCK_REALTIME);
+    const std::int64_t woke = now_ns();
+    const std::int64_t woke_rt = realtime_now_ns();
     bool left = false;
     const int before = poll_until(r.node, budget, woke + period_ns / 5, left);
     run_tick(r, r.backend.tpdo_window_ns);
@@ -223,11 +222,11 @@ void run_realtime(Runner& r, int budget, double duration_s) {
     if (left) r.stats.budget_used_up();
     if (r.backend.master != nullptr) r.backend.master->poll(kDrivePollFrames);
     r.stats.tick(woke - deadline, period_ns);
-    if (now_ns(CLOCK_MONOTONIC) > deadline + period_ns) r.stats.overrun();  // this period's work ran into the next
+    if (now_ns() > deadline + period_ns) r.stats.overrun();  // this period's work ran into the next
     report_if_asked(r);
     deadline += period_ns;
-    if (now_ns(CLOCK_MONOTONIC) > deadline + period_ns) {  // fell behind by more than a period: restart the schedule
-      deadline = now_ns(CLOCK_MONOTONIC) + period_ns;
+    if (now_ns() > deadline + period_ns) {  // fell behind by more than a period: restart the schedule
+      deadline = now_ns() + period_ns;
       r.stats.resynced();
     }
   }

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <string>
 
+#include "hal/linux/monotonic_clock.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
 #include "sim_drive_options.hpp"
 #include "sim_hal/cia402_drive_node.hpp"
@@ -20,11 +21,8 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-std::int64_t now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
-}
+// Signed: the loop subtracts times; CLOCK_MONOTONIC stays far below 2^63 ns.
+std::int64_t now_ns() { return static_cast<std::int64_t>(hal::posix::MonotonicClock::monotonic_ns()); }
 
 // Lock-step: without a SYNC for this long, the heartbeat runs on the wall clock (boot, or the master stopped).
 constexpr std::int64_t kNoSyncWallNs = 100'000'000;
