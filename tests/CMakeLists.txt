@@ -1,11 +1,31 @@
-# One Catch2 binary; every TEST_CASE becomes a ctest test. Tests that need vcan0 live in tests/vcan/ and carry the
-# ctest label "vcan" (tools/test runs them on the host's vcan0, or inside tools/vcan-vm when the kernel has no CAN).
+# Two Catch2 binaries, one per layer; every TEST_CASE becomes a ctest test (docs/testing.md).
+#  - firmware_tests: tests/firmware/test_*.cpp, the tests of firmware/ and of the portable hal/ code. It links only
+#    the firmware, its HAL and the fakes of tests/fakes/, so that it could be built for the target: a test that
+#    includes sim_hal/ or a tool fails to compile (their include directories are not on its path).
+#  - axis_tests: tests/test_*.cpp, the integration tests (the simulator, the tools, the Linux backends); links
+#    everything.
+# Tests that need vcan0 live in tests/vcan/ and carry the ctest label "vcan" (tools/test runs them on the host's
+# vcan0, or inside tools/vcan-vm when the kernel has no CAN).
+include(Catch)
+
+# The fakes: header-only hal::Drive and hal::CanBus doubles on nothing but axis_hal.
+add_library(axis_test_fakes INTERFACE)
+target_include_directories(axis_test_fakes INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
+target_link_libraries(axis_test_fakes INTERFACE axis_hal)
+
+file(GLOB AXIS_FIRMWARE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/firmware/test_*.cpp)
+add_executable(firmware_tests main.cpp ${AXIS_FIRMWARE_TEST_SOURCES})
+target_link_libraries(firmware_tests PRIVATE axis_firmware axis_hal axis_test_fakes Catch2::Catch2)
+target_compile_definitions(firmware_tests PRIVATE AXIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# -w NoTests: a test whose name ctest mangles (a ";" splits it in two) would otherwise match nothing and pass. The
+# prefix keeps the two binaries' names apart and selects the layer (ctest -R "^fw/"); no space in it: the discovery
+# step drops a trailing one ("fw: " became "fw:").
+catch_discover_tests(firmware_tests TEST_PREFIX "fw/" EXTRA_ARGS -w NoTests)
+
 file(GLOB AXIS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(axis_tests main.cpp ${AXIS_TEST_SOURCES})
 target_link_libraries(axis_tests PRIVATE axis_firmware axis_sim_hal axis_sim_lib axis_ctl_lib axis_socketcan axis_hal_linux Catch2::Catch2)
 target_compile_definitions(axis_tests PRIVATE AXIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-include(Catch)
-# -w NoTests: a test whose name ctest mangles (a ";" splits it in two) would otherwise match nothing and pass.
 catch_discover_tests(axis_tests EXTRA_ARGS -w NoTests)
 
 add_subdirectory(vcan)

@@ -1,5 +1,6 @@
 // The friction identification (firmware/axis/identification.hpp) against the simulated plant: accuracy, the
-// recommendation, and its safety limits.
+// recommendation, and its safety limits. The limits that need no plant (leaving the window, a faulted axis, bad
+// configurations): tests/firmware/test_identification_safety.cpp.
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -185,36 +186,6 @@ TEST_CASE("identification: a travel window too small aborts, and the position ne
   CHECK(rig.axis.state() == AxisState::disabled);
 }
 
-TEST_CASE("identification: leaving the window aborts with command 0", "[identification]") {
-  // A drive whose position runs away whatever the command (a slipping coupling, a wrong scale).
-  struct RunawayDrive final : hal::Drive {
-    std::int32_t counts = 0;
-    float last = 0.0F;
-    hal::Feedback read_feedback() noexcept override {
-      hal::Feedback fb;
-      fb.position_counts = counts;
-      counts += 50;  // 50 mm/s from the first tick
-      return fb;
-    }
-    void command_torque(float c) noexcept override { last = c; }
-  } d;
-  Axis axis(d);
-  IdentificationConfig id;
-  REQUIRE(axis.start_identification(id));
-  const auto abort_counts = static_cast<std::int32_t>((id.travel_window_m - id.brake_margin_m) / 1e-6F);
-  int ticks = 0;
-  while (axis.state() == AxisState::identifying && ticks < 10000) {
-    axis.tick();
-    ++ticks;
-    if (axis.state() == AxisState::identifying) REQUIRE(d.counts - 50 <= abort_counts);
-  }
-  CHECK(axis.identification().status == IdentStatus::aborted);
-  CHECK(axis.identification().reason == IdentAbort::left_window);
-  CHECK(axis.state() == AxisState::disabled);
-  CHECK(d.last == 0.0F);
-  CHECK(d.counts - 50 <= abort_counts + 50);  // aborted on the first sample past the line
-}
-
 TEST_CASE("identification: a feedback fault aborts it, faults the axis and commands 0", "[identification]") {
   Rig rig;
   REQUIRE(rig.axis.start_identification(IdentificationConfig{}));
@@ -292,39 +263,4 @@ TEST_CASE("identification: the command never exceeds the configured maximum or t
   CHECK(run.result.fo_pos_N == 15.0F);
   CHECK(run.result.fo_neg_N == 15.0F);
   CHECK_FALSE(run.result.eq5_eq6_hold);
-}
-
-TEST_CASE("identification: never runs while the axis is faulted, bad configurations are refused", "[identification]") {
-  Rig rig;
-  rig.drive.fail = true;
-  rig.tick();
-  REQUIRE(rig.axis.state() == AxisState::fault);
-  rig.drive.fail = false;
-  CHECK_FALSE(rig.axis.start_identification(IdentificationConfig{}));
-  CHECK(rig.axis.state() == AxisState::fault);
-  CHECK(rig.axis.identification().status == IdentStatus::aborted);
-  CHECK(rig.axis.identification().reason == IdentAbort::axis_fault);
-  for (int k = 0; k < 100; ++k) {
-    rig.tick();
-    CHECK(rig.sim.command() == 0.0);
-    CHECK(rig.axis.state() == AxisState::fault);
-  }
-
-  rig.axis.clear_fault();
-  IdentificationConfig bad;
-  bad.speeds_mps[1] = bad.speeds_mps[0];  // one speed cannot give a line
-  CHECK_FALSE(rig.axis.start_identification(bad));
-  CHECK(rig.axis.identification().reason == IdentAbort::invalid_config);
-  bad = IdentificationConfig{};
-  bad.ramp_rate_Nps = std::nanf("");
-  CHECK_FALSE(rig.axis.start_identification(bad));
-  CHECK(rig.axis.identification().reason == IdentAbort::invalid_config);
-  CHECK(rig.axis.state() == AxisState::disabled);
-
-  // Reconfiguring the axis mid-run ends the run.
-  REQUIRE(rig.axis.start_identification(IdentificationConfig{}));
-  rig.tick();
-  REQUIRE(rig.axis.configure(AxisParams{}) == ParamError::ok);
-  CHECK(rig.axis.identification().reason == IdentAbort::reconfigured);
-  CHECK(rig.axis.state() == AxisState::disabled);
 }

@@ -14,7 +14,7 @@ constexpr double kPi = 3.14159265358979323846;
 // The frequency grid over theta in (0, pi]: log-spaced below kThetaSplit (where the sampled curve follows the
 // continuous one), linear above it (where sampling matters, and where the velocity window's ripple of period
 // 2*pi/N lives: >= 12 points per period for N <= 31). Refinements: false position and golden section, fixed counts.
-// 256 points reproduce a 20000-point brute-force search to 1e-4 (tests/test_stability.cpp).
+// 256 points reproduce a 20000-point brute-force search to 1e-4 (tests/firmware/test_stability.cpp).
 constexpr int kLogPoints = 64;
 constexpr int kLinPoints = 192;
 constexpr double kThetaMin = 1e-6;

@@ -1,16 +1,14 @@
-// The CAN axis node over the in-process loopback bus: every command answered as docs/protocol.md says, malformed
-// and random frames refused without a change, soft limits, the setpoint timeout, the reply budget.
+// The CAN axis node on the fakes (an in-memory bus, a frictionless mass-damper behind hal::Drive): every command
+// answered as docs/protocol.md says, malformed frames refused without a change, soft limits, the setpoint timeout,
+// the reply budget. The cases whose figures come from the simulated stick-slip plant (positions reached, random
+// frames in closed loop): tests/test_axis_node_closed_loop.cpp.
 #include <catch2/catch.hpp>
-#include <cmath>
-#include <cstring>
-#include <random>
 #include <vector>
 
+#include "fake_bus.hpp"
+#include "fake_drive.hpp"
+#include "firmware/axis/shipped.hpp"
 #include "firmware/node/axis_node.hpp"
-#include "sim_config.hpp"
-#include "sim_hal/loopback_can.hpp"
-#include "sim_hal/plant.hpp"
-#include "sim_hal/sim_drive.hpp"
 
 using namespace firmware;
 using protocol::Command;
@@ -23,21 +21,16 @@ namespace {
 
 struct Rig {
   static constexpr std::uint8_t kNode = 5;
-  sim_hal::LoopbackBus bus{2, 4096};
+  fakes::FakeBus bus{2, 4096};
   hal::CanBus& host = bus.port(1);
-  axis_sim::SimConfig sc = [] {
-    axis_sim::SimConfig c;
-    c.compensator = "proposed-sampled";
-    return c;
-  }();
-  sim_hal::Plant plant{sc.plant};
-  sim_hal::SimDrive drive{plant, {sc.encoder_resolution_m, sc.torque_limit, false}};
+  // The shipped set (proposed-sampled, 1 um, 100 N) on a mass-damper with the model's J and B, without friction.
+  fakes::FakeDrive drive{1e-6, 100.0};
   axis::Axis ax{drive};
   node::AxisNode node{ax, bus.port(0), kNode};
 
   Rig() {
     protocol::NodeConfig c;
-    c.axis = axis_sim::to_axis_params(sc);
+    c.axis = axis::shipped_params();
     REQUIRE(node.configure(c) == ErrorCode::none);
   }
   void send(const hal::CanFrame& f) { REQUIRE(host.send(f) == hal::CanStatus::ok); }
@@ -72,31 +65,6 @@ struct Rig {
 };
 
 }  // namespace
-
-TEST_CASE("node: enable, move along the profile, at target", "[node]") {
-  Rig rig;
-  Reply r = rig.request(protocol::encode_move(Rig::kNode, 1000));
-  CHECK(r.kind == Reply::Kind::error);
-  CHECK(r.error == ErrorCode::not_enabled);
-  r = rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
-  REQUIRE(r.kind == Reply::Kind::ack);
-  CHECK(r.ack_command == static_cast<std::uint8_t>(Command::enable));
-  r = rig.request(protocol::encode_move(Rig::kNode, 5000, 0.05F, 1.0F));
-  REQUIRE(r.kind == Reply::Kind::ack);
-  rig.ticks(1);
-  CHECK(rig.node.take_move_applied().valid);
-  CHECK(rig.node.status().flags & protocol::kFlagProfileActive);
-  rig.ticks(20);
-  // A second ENABLE while enabled is acknowledged and leaves the move alone.
-  CHECK(rig.request(protocol::encode_simple(Rig::kNode, Command::enable)).kind == Reply::Kind::ack);
-  CHECK(rig.node.profile().active());
-  CHECK(rig.node.profile().target_counts() == 5000);
-  rig.ticks(1000);  // 5 mm at 50 mm/s: 100 ms + 50 ms of ramps, then settling
-  const auto s = rig.node.status();
-  CHECK(s.state == static_cast<std::uint8_t>(axis::AxisState::enabled));
-  CHECK_FALSE(s.flags & protocol::kFlagProfileActive);
-  CHECK(std::abs(s.position_counts - 5000) <= 5);
-}
 
 TEST_CASE("node: status frames at the configured rate, heartbeat every 100 ticks", "[node]") {
   Rig rig;
@@ -224,58 +192,6 @@ TEST_CASE("node: a burst of bad frames gets at most the reply budget per tick", 
   CHECK(rig.node.counters().errors_suppressed == 10 - node::AxisNode::kErrorRepliesPerTick);
   CHECK(rig.node.status().flags & protocol::kFlagErrorsSuppressed);
   CHECK(rig.node.status().last_error == ErrorCode::unknown_parameter);
-}
-
-TEST_CASE("node: random frames never crash it, never exceed the torque limit, never change it silently", "[node]") {
-  Rig rig;
-  rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
-  rig.request(protocol::encode_move(Rig::kNode, 2000));
-  rig.ticks(500);
-  const auto before = rig.node.config();
-  std::mt19937 rng(12345);
-  int commands_answered = 0;
-  for (int i = 0; i < 20000; ++i) {
-    hal::CanFrame f;
-    // Frames addressed to this node with a random command field and random bytes; no valid set_param value gets
-    // through unchanged often, and every one that does is a documented change, so check the reply instead.
-    f.id = protocol::can_id(Rig::kNode, static_cast<std::uint8_t>(rng() % 32));
-    f.len = static_cast<std::uint8_t>(rng() % 9);
-    for (auto& b : f.data) b = static_cast<std::uint8_t>(rng());
-    const auto cmd = static_cast<Command>(f.id & 0x1F);
-    if (cmd == Command::set_param || cmd == Command::disable || cmd == Command::move || cmd == Command::clear_fault ||
-        cmd == Command::enable) {
-      continue;  // valid ones would be real commands; tested above
-    }
-    rig.send(f);
-    rig.ticks(1);
-    REQUIRE(std::fabs(rig.ax.telemetry().law.u_c) <= rig.node.config().axis.torque_limit);
-    for (const Reply& r : rig.replies()) commands_answered += r.kind == Reply::Kind::error;
-  }
-  CHECK(commands_answered > 1000);
-  CHECK(rig.ax.state() == axis::AxisState::enabled);
-  CHECK(std::abs(rig.ax.telemetry().position_counts - 2000) <= 5);
-  CHECK(std::memcmp(&before.node, &rig.node.config().node, sizeof before.node) == 0);
-  CHECK(rig.node.config().axis.gains.kp == before.axis.gains.kp);
-}
-
-TEST_CASE("node: ENABLE before the first tick holds the position the drive reports, not count 0", "[node]") {
-  // Issue 7/10: the plant powers up 10 mm from zero and ENABLE (then a MOVE) arrive before the node's first tick.
-  for (const bool with_move : {false, true}) {
-    INFO("with a MOVE before the first tick: " << with_move);
-    Rig rig;
-    rig.plant.reset(0.010);
-    CHECK(rig.request(protocol::encode_simple(Rig::kNode, Command::enable)).kind == Reply::Kind::ack);
-    if (with_move) CHECK(rig.request(protocol::encode_move(Rig::kNode, 10'200)).kind == Reply::Kind::ack);
-    float worst_command = 0.0F;
-    for (int i = 0; i < 20; ++i) {
-      rig.ticks(1);
-      worst_command = std::max(worst_command, std::fabs(rig.ax.telemetry().law.u_c));
-      if (i == 0) CHECK(rig.ax.telemetry().target_counts == 10'000);
-    }
-    CHECK(worst_command < 30.0F);  // no run toward count 0 at the torque limit (100 N)
-    rig.ticks(2000);
-    CHECK(std::abs(rig.ax.telemetry().position_counts - (with_move ? 10'200 : 10'000)) <= 5);
-  }
 }
 
 TEST_CASE("node: the setpoint timeout counts only while enabled, and its disable zeroes the command at once",

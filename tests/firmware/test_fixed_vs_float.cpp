@@ -1,13 +1,12 @@
-// The fixed-point control path against the float one: per tick within a stated bound, in closed loop within a count,
-// and saturation (never wrap-around) at the extremes. Both run the same templates (control_law.hpp).
+// The fixed-point control path against the float one: per tick within a stated bound, and saturation (never
+// wrap-around) at the extremes. Both run the same templates (control_law.hpp). In closed loop on the simulated plant:
+// tests/test_fixed_vs_float_closed_loop.cpp.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <random>
 
 #include "firmware/axis/control_law.hpp"
-#include "paper_cases.hpp"
-#include "scenario.hpp"
 
 using namespace firmware;
 using control::FixedNumeric;
@@ -96,31 +95,6 @@ TEST_CASE("fixed point saturates at the extremes, never wraps", "[fixed][saturat
       if (exact < -40000.0) CHECK(o.u == control::Torque::min());
       CHECK(std::fabs(o.u_c.to_float()) <= 30000.0F);
       CHECK((o.u_c.to_float() >= 0.0F) == (o.u.to_float() + o.u_f.to_float() >= 0.0F));
-    }
-  }
-}
-
-TEST_CASE("fixed vs float, closed loop: every paper case ends within a count and agrees on its verdict",
-          "[fixed][agreement][paper]") {
-  for (const char* sensor : {"encoder", "ideal"}) {
-    axis_sim::SimConfig base;
-    base.sensor = sensor;
-    base.control_rate_hz = std::string(sensor) == "ideal" ? 100000.0 : 1000.0;
-    for (auto& pc : axis_sim::paper_cases(base)) {
-      axis_sim::SimConfig f = pc.cfg, x = pc.cfg;
-      f.numeric = "float";
-      x.numeric = "fixed";
-      const auto mf = axis_sim::run_case(f);
-      const auto mx = axis_sim::run_case(x);
-      INFO(pc.name << " " << sensor << ": float ends " << mf.final_error_m << ", fixed " << mx.final_error_m);
-      CHECK(mf.limit_cycle == mx.limit_cycle);
-      if (mf.limit_cycle) {
-        // A limit cycle has no end point: where the run stops on it depends on every rounding (docs/fixed-point.md).
-        // Its size must agree.
-        CHECK(mx.peak_to_peak_m == Approx(mf.peak_to_peak_m).epsilon(0.05));
-      } else {
-        CHECK(std::fabs(mx.final_error_m - mf.final_error_m) <= 1e-6);
-      }
     }
   }
 }

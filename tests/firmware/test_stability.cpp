@@ -1,6 +1,7 @@
 // The stability certificate (firmware/stability/stability.hpp): Eq. (7) and the circle criterion, the sampled loop's
-// limits against a time-domain simulation of the loop on the simulator's plant, and the refusal through validate()
-// and Axis::configure. Expected values are computed here independently of the library.
+// limits against a time-domain simulation of the loop on a linear mass-damper (tests/fakes), and the refusal through
+// validate() and Axis::configure. Expected values are computed here independently of the library. That axis-sim's
+// settings are certified: tests/test_stability_sim.cpp.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <complex>
@@ -10,10 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "fake_drive.hpp"
 #include "firmware/axis/axis.hpp"
 #include "firmware/stability/stability.hpp"
-#include "sim_config.hpp"
-#include "sim_hal/plant.hpp"
 
 using firmware::axis::AxisParams;
 using firmware::axis::ParamError;
@@ -33,25 +33,23 @@ st::LoopModel paper(int window = 1, int delay = 0) {
   return m;
 }
 
-// The sampled linear loop in the time domain, on the simulator's plant with friction off (its own integrator, not
-// the library's discretisation): PD on the true position, the backward difference over N ticks (or the plant's
-// velocity), u_n = k*u applied d ticks late. Returns max |y| over the last 200 ticks relative to the start.
+// The sampled linear loop in the time domain, on a mass-damper without friction (its closed-form solution over a
+// held command, not the library's discretisation): PD on the true position, the backward difference over N ticks (or
+// the plant's velocity), u_n = k*u applied d ticks late. Returns max |y| over the last 200 ticks relative to the start.
 double simulate(const st::LoopModel& m, double k, int ticks) {
-  sim_hal::PlantParams pp;
-  pp.J_kg = m.J_kg;
-  pp.B_Nspm = m.B_Nspm;
-  pp.Kt = m.Kt;
-  pp.friction_enabled = false;
-  sim_hal::Plant plant(pp);
+  fakes::MassDamper plant;
+  plant.J_kg = m.J_kg;
+  plant.B_Nspm = m.B_Nspm;
+  plant.Kt = m.Kt;
   const double y0 = 1e-3, T = 1.0 / m.control_rate_hz;
   plant.reset(y0);
   std::deque<double> past(static_cast<std::size_t>(m.velocity_window), y0);  // y_{k-N} .. y_{k-1}
   std::deque<double> pending(static_cast<std::size_t>(m.delay_ticks), 0.0);  // commands not yet applied
   double late = 0.0;
   for (int i = 0; i < ticks; ++i) {
-    const double y = plant.state().x_m;
+    const double y = plant.x_m;
     if (std::fabs(y) > 1.0) return std::fabs(y) / y0;  // clearly growing
-    const double v = m.measured_velocity ? plant.state().v_mps : (y - past.front()) / (m.velocity_window * T);
+    const double v = m.measured_velocity ? plant.v_mps : (y - past.front()) / (m.velocity_window * T);
     past.pop_front();
     past.push_back(y);
     pending.push_back(k * (-m.Kp * y - m.Kd * v));
@@ -348,22 +346,6 @@ TEST_CASE("stability: Schur-Cohn test on polynomials with known roots", "[stabil
   r = ring(1.0001, 2.0);
   r.push_back(-0.2);
   CHECK_FALSE(stable(r));
-}
-
-TEST_CASE("stability: the axis-sim settings are certified", "[stability]") {
-  // `axis-sim paper` and `sweep`: the paper's gains at 1 kHz with the encoder, and at 100 kHz (and 10 kHz) with
-  // the ideal sensor, whose velocity comes from the drive.
-  for (const auto& [sensor, rate] : {std::pair{"encoder", 1000.0}, std::pair{"ideal", 1e5}, std::pair{"ideal", 1e4}}) {
-    axis_sim::SimConfig c;
-    c.sensor = sensor;
-    c.control_rate_hz = rate;
-    const AxisParams p = axis_sim::to_axis_params(c);
-    const st::StabilityReport r = st::analyse(p);
-    INFO(sensor << " at " << rate << " Hz: k_limit " << r.k_limit << ", k2 " << r.k2);
-    CHECK(r.model.J_kg == 2.0);
-    CHECK(r.verdict == ParamError::ok);
-    CHECK(r.k2 >= 5.5);
-  }
 }
 
 TEST_CASE("stability: range checks come first, and the report fits any buffer", "[stability]") {
