@@ -34,3 +34,8 @@ add_subdirectory(vcan)
 # axisd's statistics while it runs and at exit (no CAN: --iface none).
 add_test(NAME axisd_stats_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/axisd_stats.sh $<TARGET_FILE:axisd>)
 set_tests_properties(axisd_stats_report PROPERTIES TIMEOUT 60)
+
+# The CAN path in the MCU's order (tools/axis_image/can_loop, the emulator image's program) as a host test too.
+target_sources(axis_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/axis_image/can_loop.cpp)
+target_include_directories(axis_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/axis_image)
+target_link_libraries(axis_tests PRIVATE axis_emu_cases)
