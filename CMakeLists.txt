@@ -3,8 +3,8 @@ project(friction_axis VERSION 0.1.0 LANGUAGES CXX)
 
 # AXIS_FIRMWARE_ONLY: build just the portable firmware core (used for the arm-none-eabi portability check).
 option(AXIS_FIRMWARE_ONLY "Build only the portable firmware core" OFF)
-# AXIS_IMAGE: an STM32F405 image (arm-none-eabi) instead of the host tools: "can" (the flash image: the CAN runner
-# skeleton) or "emu" (the emulator image for QEMU netduinoplus2: the axis against the simulated plant).
+# AXIS_IMAGE: an STM32F405 image (arm-none-eabi) instead of the host tools: "can" (the flash image: the axis
+# controller on CAN1/CAN2, node id AXIS_NODE_ID) or "emu" (the emulator image for QEMU netduinoplus2: the axis against the simulated plant).
 set(AXIS_IMAGE "" CACHE STRING "STM32F405 image to build: can, emu, or empty for none")
 set_property(CACHE AXIS_IMAGE PROPERTY STRINGS "" can emu)
 if(AXIS_IMAGE AND NOT AXIS_IMAGE MATCHES "^(can|emu)$")

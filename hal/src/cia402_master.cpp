@@ -35,12 +35,32 @@ Cia402Drive::Cia402Drive(hal::CanBus& bus, const MasterConfig& config) noexcept 
   if (config_.period_us == 0) config_.period_us = 1000;
   if (config_.max_missed_feedback < 1) config_.max_missed_feedback = 1;
   if (config_.max_missed_feedback > 3) config_.max_missed_feedback = 3;
+  // Once here, not at every start(): start() runs in the tick (the MCU's SysTick handler), and the configuration
+  // never changes afterwards.
+  sdo_ticks_ = ticks_for_ms(config_.sdo_timeout_ms);
+  boot_ticks_ = ticks_for_ms(config_.boot_timeout_ms);
+  enable_ticks_ = ticks_for_ms(config_.enable_timeout_ms);
+  reset_ticks_ = ticks_for_ms(kFaultResetMs);
+  hb_ticks_ = config_.consumer_heartbeat_ms == 0 || config_.drive_heartbeat_ms == 0
+                  ? 0
+                  : ticks_for_ms(config_.consumer_heartbeat_ms);
 }
 
 std::uint32_t Cia402Drive::ticks_for_ms(std::uint32_t ms) const noexcept {
-  // Rounded up, at least 1: a timeout is never shorter than asked.
-  const std::uint64_t us = static_cast<std::uint64_t>(ms) * 1000U;
-  const std::uint64_t t = (us + config_.period_us - 1U) / config_.period_us;
+  // Rounded up, at least 1: a timeout is never shorter than asked. The division by shift and subtract: a 64-bit
+  // '/' would link libgcc's __aeabi_uldivmod into the MCU image, which admits none (docs/fixed-point.md).
+  const std::uint64_t us = static_cast<std::uint64_t>(ms) * 1000U;  // < 2^42
+  const std::uint64_t p = config_.period_us;
+  std::uint64_t t = 0;
+  std::uint64_t rem = 0;
+  for (int bit = 41; bit >= 0; --bit) {
+    rem = (rem << 1U) | ((us >> bit) & 1U);
+    if (rem >= p) {
+      rem -= p;
+      t |= std::uint64_t{1} << bit;
+    }
+  }
+  if (rem != 0) ++t;
   if (t < 1) return 1;
   if (t > 0x7FFFFFFFU) return 0x7FFFFFFFU;
   return static_cast<std::uint32_t>(t);
@@ -155,13 +175,6 @@ void Cia402Drive::start() noexcept {
   want_enabled_ = want;
   last_ = last;  // the drive's last known position survives a reboot (read_feedback() holds it meanwhile)
   has_sample_ = has_sample;
-  sdo_ticks_ = ticks_for_ms(config_.sdo_timeout_ms);
-  boot_ticks_ = ticks_for_ms(config_.boot_timeout_ms);
-  enable_ticks_ = ticks_for_ms(config_.enable_timeout_ms);
-  reset_ticks_ = ticks_for_ms(kFaultResetMs);
-  hb_ticks_ = config_.consumer_heartbeat_ms == 0 || config_.drive_heartbeat_ms == 0
-                  ? 0
-                  : ticks_for_ms(config_.consumer_heartbeat_ms);
   if (!co::valid_node(config_.drive_node)) {
     phase_ = BootPhase::reset;
     latch(hal::DriveFault::boot_failed, 0, 0, master_code::kValueRefused, true);

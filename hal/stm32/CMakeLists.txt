@@ -1,5 +1,5 @@
-# The STM32F405 backends (only with AXIS_IMAGE; arm-none-eabi): registers, startup and vectors, clock tree, SysTick
-# tick and hal::Clock, IWDG, fault record, GPIO, semihosting. hal/stm32/bxcan/ (the CAN driver) has its own list.
+# The STM32F405 backends (only with AXIS_IMAGE; arm-none-eabi): registers, the board (pin map), startup and vectors,
+# clock tree, SysTick tick and hal::Clock, IWDG, fault record, GPIO, semihosting. hal/stm32/bxcan/ (the CAN driver) has its own list.
 # The startup is an object library: nothing references the vector table or Reset_Handler by symbol, so from an
 # archive the linker would drop them.
 add_library(axis_stm32_startup OBJECT src/startup.cpp)
@@ -8,6 +8,7 @@ target_link_libraries(axis_stm32_startup PUBLIC axis_hal)
 target_compile_options(axis_stm32_startup PRIVATE -fno-tree-loop-distribute-patterns)
 
 add_library(axis_stm32 STATIC
+  src/board.cpp
   src/clock_tree.cpp
   src/fault.cpp
   src/gpio.cpp

@@ -1,5 +1,6 @@
 #include "hal/stm32/clock_tree.hpp"
 
+#include "hal/stm32/board.hpp"
 #include "hal/stm32/regs.hpp"
 
 namespace hal::stm32 {
@@ -46,7 +47,7 @@ ClockInfo clock_init(std::uint32_t emulated_core_hz) noexcept {
   rcc::CFGR() = (rcc::CFGR() & ~(rcc::HPRE_Msk | rcc::PPRE1_Msk | rcc::PPRE2_Msk)) | rcc::PPRE1_DIV4 | rcc::PPRE2_DIV2;
 
   // VCO input 1 MHz (M = HSE/8 or HSI/16), VCO 336 MHz, SYSCLK /2 = 168 MHz, 48 MHz domain /7.
-  const std::uint32_t m = hse ? 8U : 16U;
+  const std::uint32_t m = hse ? board::kHseHz / 1'000'000U : 16U;
   rcc::PLLCFGR() = (m << rcc::PLLM_Pos) | (336U << rcc::PLLN_Pos) | (0U << rcc::PLLP_Pos) | (7U << rcc::PLLQ_Pos) |
                    (hse ? rcc::PLLSRC : 0U);
   rcc::CR() = rcc::CR() | rcc::PLLON;

@@ -12,7 +12,7 @@ volatile std::uint32_t g_exit = 0;
 
 }  // namespace
 
-bool systick_start(std::uint32_t core_hz, std::uint32_t rate_hz, TickHook hook) noexcept {
+bool systick_start(std::uint32_t core_hz, std::uint32_t rate_hz, TickHook hook, std::uint8_t priority) noexcept {
   if (rate_hz == 0) return false;
   const std::uint32_t reload = core_hz / rate_hz - 1U;
   if (reload == 0 || reload > 0xFFFFFFU) return false;
@@ -20,7 +20,9 @@ bool systick_start(std::uint32_t core_hz, std::uint32_t rate_hz, TickHook hook) 
   systick::CTRL() = 0;
   systick::LOAD() = reload;
   systick::VAL() = 0;
-  scb::SHPR3() = (scb::SHPR3() & 0x00FFFFFFU) | (0xF0U << 24);  // lowest priority: faults and CAN RX preempt it
+  // PRI_15 (SysTick) is SHPR3's top byte; the STM32F4 implements its top 4 bits.
+  const std::uint32_t pri = static_cast<std::uint32_t>(priority & 0xFU) << (8U - nvic::kPriorityBits);
+  scb::SHPR3() = (scb::SHPR3() & 0x00FFFFFFU) | (pri << 24);
   systick::CTRL() = systick::CLKSOURCE | systick::TICKINT | systick::ENABLE;
   return true;
 }

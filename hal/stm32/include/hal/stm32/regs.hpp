@@ -43,7 +43,9 @@ inline constexpr std::uint32_t PPRE1_DIV4 = 5U << 10;
 inline constexpr std::uint32_t PPRE2_Msk = 7U << 13;
 inline constexpr std::uint32_t PPRE2_DIV2 = 4U << 13;
 // AHB1ENR, APB1ENR
-inline constexpr std::uint32_t GPIOAEN = 1U << 0;
+inline constexpr std::uint32_t GPIOAEN = 1U << 0;  // GPIOBEN = GPIOAEN << 1, ... (one bit per port)
+inline constexpr std::uint32_t CAN1EN = 1U << 25;
+inline constexpr std::uint32_t CAN2EN = 1U << 26;
 inline constexpr std::uint32_t PWREN = 1U << 28;
 // CSR: reset flags, cleared together by RMVF
 inline constexpr std::uint32_t RMVF = 1U << 24;
@@ -72,8 +74,12 @@ inline constexpr std::uintptr_t kPortA = 0x40020000;
 inline constexpr std::uintptr_t kPortStride = 0x400;  // GPIOB = GPIOA + 0x400, ...
 inline volatile std::uint32_t& MODER(std::uintptr_t port) noexcept { return reg(port + 0x00); }
 inline volatile std::uint32_t& OTYPER(std::uintptr_t port) noexcept { return reg(port + 0x04); }
+inline volatile std::uint32_t& OSPEEDR(std::uintptr_t port) noexcept { return reg(port + 0x08); }
+inline volatile std::uint32_t& PUPDR(std::uintptr_t port) noexcept { return reg(port + 0x0C); }
 inline volatile std::uint32_t& ODR(std::uintptr_t port) noexcept { return reg(port + 0x14); }
 inline volatile std::uint32_t& BSRR(std::uintptr_t port) noexcept { return reg(port + 0x18); }
+inline volatile std::uint32_t& AFRL(std::uintptr_t port) noexcept { return reg(port + 0x20); }  // pins 0..7
+inline volatile std::uint32_t& AFRH(std::uintptr_t port) noexcept { return reg(port + 0x24); }  // pins 8..15
 }  // namespace gpio
 
 namespace iwdg {
@@ -118,6 +124,31 @@ inline constexpr std::uint32_t SHCSR_BUSFAULTENA = 1U << 17;
 inline constexpr std::uint32_t SHCSR_USGFAULTENA = 1U << 18;
 inline constexpr std::uint32_t CPACR_CP10_CP11_FULL = 0xFU << 20;
 }  // namespace scb
+
+namespace nvic {
+// The STM32F4 implements the top 4 bits of each 8-bit priority field: priority p is the byte p << 4, 0 the highest.
+inline constexpr unsigned kPriorityBits = 4;
+inline volatile std::uint32_t& ISER(unsigned n) noexcept { return reg(0xE000E100 + 4U * n); }
+inline volatile std::uint8_t& IPR(unsigned irq) noexcept {  // NVIC_IPRx, one byte per IRQ
+  return *reinterpret_cast<volatile std::uint8_t*>(0xE000E400 + irq);
+}
+inline void set_priority(unsigned irq, unsigned priority) noexcept {
+  IPR(irq) = static_cast<std::uint8_t>(priority << (8U - kPriorityBits));
+}
+inline void enable(unsigned irq) noexcept { ISER(irq >> 5U) = 1U << (irq & 31U); }
+}  // namespace nvic
+
+// Device IRQ numbers (RM0090 table 61) of the interrupts an image takes.
+namespace irq {
+inline constexpr unsigned CAN1_TX = 19;
+inline constexpr unsigned CAN1_RX0 = 20;
+inline constexpr unsigned CAN1_RX1 = 21;
+inline constexpr unsigned CAN1_SCE = 22;
+inline constexpr unsigned CAN2_TX = 63;
+inline constexpr unsigned CAN2_RX0 = 64;
+inline constexpr unsigned CAN2_RX1 = 65;
+inline constexpr unsigned CAN2_SCE = 66;
+}  // namespace irq
 
 inline void dsb() noexcept { asm volatile("dsb" ::: "memory"); }
 inline void isb() noexcept { asm volatile("isb" ::: "memory"); }

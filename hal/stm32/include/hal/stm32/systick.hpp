@@ -12,9 +12,13 @@ namespace hal::stm32 {
 
 using TickHook = void (*)();
 
-// Starts SysTick at rate_hz from core_hz (reload = core_hz / rate_hz - 1, at most 2^24 - 1) with the lowest
-// exception priority, calling hook (may be null) from each interrupt. False if the reload does not fit.
-bool systick_start(std::uint32_t core_hz, std::uint32_t rate_hz, TickHook hook) noexcept;
+inline constexpr std::uint8_t kSystickLowestPriority = 15;
+
+// Starts SysTick at rate_hz from core_hz (reload = core_hz / rate_hz - 1, at most 2^24 - 1) with the exception
+// priority given (0 highest .. 15 lowest, SCB SHPR3 PRI_15's top 4 bits), calling hook (may be null) from each
+// interrupt. False if the reload does not fit.
+bool systick_start(std::uint32_t core_hz, std::uint32_t rate_hz, TickHook hook,
+                   std::uint8_t priority = kSystickLowestPriority) noexcept;
 
 // Ticks since systick_start (wraps after 2^32).
 std::uint32_t systick_ticks() noexcept;
