@@ -6,8 +6,8 @@
 // in the tick). axisd's loop runs begin_cycle(), waits up to its TPDO window polling, then ticks; the MCU's timer
 // interrupt runs poll() (the TPDOs of the last SYNC, already in the FIFO), the tick, then begin_cycle(): the same
 // calls with the same meaning, one period of transport delay either way.
-//   poll(max_frames)  the tick's context, before the tick: takes frames from the drive bus (SDO responses, heartbeat, EMCY,
-//                     TPDOs) and advances the boot sequence. Bounded by max_frames.
+//   poll(max_frames)  the tick's context, before the tick: takes frames from the drive bus (SDO responses,
+//                     heartbeat, EMCY, TPDOs) and advances the boot sequence. Bounded by max_frames.
 //   begin_cycle()     at the start of every control period: timeouts (SDO, heartbeat, enable), then SYNC (once
 //                     operational). The drive answers with its TPDO(s), sampled at this SYNC.
 //   read_feedback()   in the tick, after the TPDO(s) of this cycle arrived (the runner waits up to its window):
