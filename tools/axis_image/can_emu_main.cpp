@@ -182,6 +182,22 @@ int phase2() {
     write_cost.add(static_cast<std::uint32_t>(c1 - c0) - isr);
   }
   const std::uint32_t writes_ticks = g_done - first_tick;
+  // Frame bursts: 20 bursts of 32 frames (GET_PARAM, each answered, and heartbeats) handled back to back, as a
+  // main loop emptying a full receive ring would; the tick's lateness is counted through them too.
+  constexpr int kBursts = 20;
+  constexpr int kBurstFrames = 32;
+  Stat frame_cost;
+  for (int b = 0; b < kBursts; ++b) {
+    wait_ticks(g_done - base + 1);
+    const std::uint64_t c0 = now_counts();
+    const std::uint32_t i0 = g_isr_counts;
+    for (int f = 0; f < kBurstFrames; ++f) {
+      g_loop->node().handle(f % 2 == 0 ? protocol::encode_get_param(kNode, protocol::ParamId::kp)
+                                       : protocol::encode_simple(kNode, protocol::Command::host_heartbeat));
+    }
+    const std::uint64_t c1 = now_counts();
+    frame_cost.add((static_cast<std::uint32_t>(c1 - c0) - (g_isr_counts - i0)) / kBurstFrames);
+  }
   wait_ticks(g_done - base + 1500);
   g_active = false;
   const auto& t = g_loop->axis().telemetry();
@@ -196,6 +212,7 @@ int phase2() {
   l.str(" fo_pos_mN=").num(static_cast<std::int64_t>(g_loop->axis().params().compensator.fo_pos * 1000.0F + 0.5F));
   stm::semihosting::write0(l.end().c_str());
   print_stat("busy", "parameter_write", write_cost);
+  print_stat("busy", "burst_frame", frame_cost);
   // Every write taken over (each write takes the main loop many periods, so none replaces an untaken one), the axis
   // where it was sent, no fault.
   const bool ok = taken == static_cast<std::uint32_t>(kWrites) &&
