@@ -14,3 +14,9 @@ add_test(NAME can_emu_matches_host
                  --shift ${AXIS_EMU_ICOUNT_SHIFT}
                  --image float=${PROJECT_SOURCE_DIR}/build/stm32f405-emu/tools/axis_image/axis-can-emu.elf)
 set_tests_properties(can_emu_matches_host PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS emu)
+
+# The fault record survives the reset its handler triggers (an undefined instruction, then the second boot reads it).
+add_test(NAME fault_record_survives_reset
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_image.sh
+                 ${PROJECT_SOURCE_DIR}/build/stm32f405-emu/tools/axis_image/axis-fault-emu.elf ${AXIS_EMU_ICOUNT_SHIFT})
+set_tests_properties(fault_record_survives_reset PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS emu)

@@ -4,6 +4,10 @@ if(AXIS_IMAGE STREQUAL "emu")
   target_link_libraries(axis-emu PRIVATE axis_emu_cases axis_firmware)
   target_compile_definitions(axis-emu PRIVATE AXIS_EMU_ICOUNT_SHIFT=${AXIS_EMU_ICOUNT_SHIFT})
   axis_stm32_image(axis-emu)
+  # The fault record across a reset (ctest fault_record_survives_reset).
+  add_executable(axis-fault-emu fault_emu_main.cpp)
+  target_link_libraries(axis-fault-emu PRIVATE axis_emu_cases)
+  axis_stm32_image(axis-fault-emu)
   # The CAN path (node, CiA 402 master, simulated drive) on the real tick; float only: its host twin is float.
   if(AXIS_NUMERIC STREQUAL "float")
     add_executable(axis-can-emu can_emu_main.cpp can_loop.cpp)
