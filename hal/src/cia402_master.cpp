@@ -165,6 +165,9 @@ void Cia402Drive::build_steps() noexcept {
     disable(static_cast<std::uint16_t>(co::kTpdoCommunication + k - 1), co::tpdo_id(k, n));
   }
   write(co::kProducerHeartbeatTime, 0, 2, config_.drive_heartbeat_ms, false);
+  // The SYNC period, so that a drive that watches it stops applying torque by itself when the SYNCs stop (the
+  // master's bus gone: bus-off, a cut cable), where the master can no longer tell it anything. Optional object.
+  write(co::kCommunicationCyclePeriod, 0, 4, config_.period_us, true);
 }
 
 void Cia402Drive::start() noexcept {
@@ -435,6 +438,15 @@ void Cia402Drive::on_tpdo1(const hal::CanFrame& f) noexcept {
   position_ = static_cast<std::int32_t>(co::get_le(f, 2, 4));
   cycle_tpdo1_ = true;
   const State s = decode_state(statusword_);
+  if (reset_after_boot_) {
+    reset_after_boot_ = false;
+    if (drive_faulted(statusword_) && fault_ == hal::DriveFault::none) {
+      resetting_ = true;
+      reset_rpdos_ = 0;
+      reset_age_ = 0;
+      return;
+    }
+  }
   if (resetting_) {
     if (!drive_faulted(statusword_)) resetting_ = false;  // fault reset done: switch on disabled
     return;
@@ -624,6 +636,9 @@ void Cia402Drive::reset_fault() noexcept {
   want_enabled_ = false;
   if (reboot) {
     start();
+    // A drive that took its own fault reaction while the link was gone (its SYNC watch) is still in fault after the
+    // boot: this CLEAR_FAULT resets that too, at the first statusword, rather than latching it as a new fault.
+    reset_after_boot_ = true;
     return;
   }
   fault_ = hal::DriveFault::none;

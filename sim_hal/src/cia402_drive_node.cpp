@@ -4,6 +4,8 @@
 //   0x1000 00 u32 ro   device type (0x00020192: CiA 402 servo drive)
 //   0x1001 00 u8  ro T error register (bit 0 generic; 1 current 0x2xxx, 2 voltage 0x3xxx, 3 temperature 0x4xxx,
 //                      4 communication 0x8xxx)
+//   0x1006 00 u32 rw   communication cycle period, us (0: off): with it set, more than two periods without a SYNC
+//                      in operation enabled faults the drive (0x8100), its own reaction to a lost master
 //   0x1017 00 u16 rw   producer heartbeat time, ms (0: off)
 //   0x1018 00 u8  ro 4; 01..04 u32 ro vendor id, product code, revision, serial number
 //   0x1400..0x1403 RPDO communication: 00 u8 ro (2), 01 u32 COB-ID (bit 31: disabled), 02 u8 transmission type
@@ -117,6 +119,8 @@ void Cia402DriveNode::set_position_m(double x_m) noexcept {
 }
 
 void Cia402DriveNode::reset_communication_objects() noexcept {
+  sync_period_us_ = 0;  // 0x1006: SYNCs not watched until the master sets the period
+  sync_watch_us_ = now_us_;
   heartbeat_ms_ = config_.heartbeat_ms;
   heartbeat_elapsed_us_ = 0;
   const std::uint32_t n = config_.node_id;
@@ -269,6 +273,12 @@ void Cia402DriveNode::elapse_us(std::uint32_t us) noexcept {
 
 void Cia402DriveNode::advance_time(std::uint64_t us) noexcept {
   now_us_ += us;
+  // SYNC watch (0x1006 set): more than two periods without a SYNC while applying torque is a lost master. The
+  // drive's own fault reaction takes the torque off (EMCY 0x8100, communication), as a real drive's would.
+  if (sync_period_us_ > 0 && state_ == ds::State::operation_enabled &&
+      now_us_ - sync_watch_us_ > 2ULL * sync_period_us_) {
+    enter_fault(kSyncLostErrorCode);
+  }
   if (heartbeat_ms_ > 0) {
     const std::uint64_t period = static_cast<std::uint64_t>(heartbeat_ms_) * 1000U;
     heartbeat_elapsed_us_ += us;
@@ -316,6 +326,7 @@ void Cia402DriveNode::on_sync() noexcept {
     release_delayed();
   }
   synced_once_ = true;
+  sync_watch_us_ = now_us_;
   const bool operational = nmt_ == co::NmtState::operational;
 
   // (a) synchronous RPDOs received since the previous SYNC take effect.
@@ -588,6 +599,7 @@ Cia402DriveNode::ObjectInfo Cia402DriveNode::info(std::uint16_t index, std::uint
     case 0x1000: single(4, false, false, false); break;
     case co::kErrorRegister: single(1, false, true, false); break;
     case co::kProducerHeartbeatTime: single(2, true, false, false); break;
+    case co::kCommunicationCyclePeriod: single(4, true, false, false); break;
     case 0x1018:
       single(sub == 0 ? 1 : 4, false, false, false);
       o.sub_exists = sub <= 4;
@@ -645,6 +657,7 @@ std::uint32_t Cia402DriveNode::read(std::uint16_t index, std::uint8_t sub, std::
     case 0x1000: value = config_.device_type; break;
     case co::kErrorRegister: value = error_register_; break;
     case co::kProducerHeartbeatTime: value = heartbeat_ms_; break;
+    case co::kCommunicationCyclePeriod: value = sync_period_us_; break;
     case 0x1018:
       switch (sub) {
         case 0: value = 4; break;
@@ -686,6 +699,10 @@ std::uint32_t Cia402DriveNode::write(std::uint16_t index, std::uint8_t sub, std:
     case co::kProducerHeartbeatTime:
       heartbeat_ms_ = static_cast<std::uint16_t>(value);
       heartbeat_elapsed_us_ = 0;
+      return 0;
+    case co::kCommunicationCyclePeriod:
+      sync_period_us_ = value;
+      sync_watch_us_ = now_us_;
       return 0;
     case ds::kControlword:
       controlword_ = static_cast<std::uint16_t>(value);

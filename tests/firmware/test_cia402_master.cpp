@@ -50,6 +50,7 @@ class ScriptedDrive {
     od[key(0x6072, 0)] = {3000, 2};
     od[key(0x607E, 0)] = {0x80, 1};
     od[key(0x1017, 0)] = {0, 2};
+    od[key(0x1006, 0)] = {0, 4};
     // Default PDOs of "some drive": all four of each enabled, with mappings that are not the master's.
     for (std::uint16_t k = 0; k < 4; ++k) {
       od[key(static_cast<std::uint16_t>(0x1400 + k), 1)] = {co::rpdo_id(k + 1, kNode), 4};
@@ -411,6 +412,7 @@ std::vector<Expected> boot_sequence(bool velocity) {
   e.push_back(sdo({0x23, 0x02, 0x18, 0x01, 0x85, 0x03, 0x00, 0x80}));  // TPDO3, 4 disabled
   e.push_back(sdo({0x23, 0x03, 0x18, 0x01, 0x85, 0x04, 0x00, 0x80}));
   e.push_back(sdo({0x2B, 0x17, 0x10, 0x00, 0x0A, 0x00, 0, 0}));  // heartbeat producer 10 ms
+  e.push_back(sdo({0x23, 0x06, 0x10, 0x00, 0xE8, 0x03, 0, 0}));  // communication cycle period 1000 us
   e.push_back({0x000, {0x01, kNode}});                           // NMT start
   e.push_back({0x080, {}});                                      // the first SYNC
   e.push_back({0x205, {0x00, 0x00, 0x00, 0x00}});                // RPDO1: disable voltage, torque 0
@@ -431,7 +433,7 @@ TEST_CASE("cia402 master: the exact boot frame sequence", "[cia402]") {
     CHECK(rig.master.status().state == DriveState::disabled);
     rig.tick();
     check_frames(rig.drive.log, boot_sequence(velocity));
-    CHECK(rig.master.boot_steps() == (velocity ? 32U : 27U));
+    CHECK(rig.master.boot_steps() == (velocity ? 33U : 28U));
     CHECK(rig.master.counters().sdo_requests == rig.master.boot_steps());
     // What the drive now holds: the master's mappings, unused PDOs disabled.
     CHECK(rig.drive.od[key(0x1600, 0)].value == 2);

@@ -122,6 +122,9 @@ struct SyncSample {
 
 class Cia402DriveNode {
  public:
+  // EMCY / 0x603F code of the SYNC watch's fault (more than two 0x1006 periods without a SYNC while enabled):
+  // CiA 301's "communication" class.
+  static constexpr std::uint16_t kSyncLostErrorCode = 0x8100;
   static constexpr int kPdoCount = 4;
   static constexpr std::size_t kMaxDelayed = 64;  // TPDOs held by an injected delay (more: the oldest is dropped)
   static constexpr std::size_t kMaxSdoAborts = 8;
@@ -262,6 +265,8 @@ class Cia402DriveNode {
   std::uint64_t now_us_ = 0;
   std::uint64_t last_sync_us_ = 0;
   bool synced_once_ = false;
+  std::uint32_t sync_period_us_ = 0;  // 0x1006
+  std::uint64_t sync_watch_us_ = 0;   // the node time of the last SYNC (or of the 0x1006 write)
   bool sync_since_elapse_ = false;
 
   // Application (CiA 402).

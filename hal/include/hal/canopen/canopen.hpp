@@ -135,6 +135,7 @@ constexpr MappingEntry decode_mapping(std::uint32_t v) noexcept {
 
 // ---- Other CiA 301 objects this subset uses ----------------------------------------------------------------------
 inline constexpr std::uint16_t kErrorRegister = 0x1001;
+inline constexpr std::uint16_t kCommunicationCyclePeriod = 0x1006;  // u32 us: the SYNC period (0: not watched)
 inline constexpr std::uint16_t kConsumerHeartbeatTime = 0x1016;  // sub n: node << 16 | time in ms
 inline constexpr std::uint16_t kProducerHeartbeatTime = 0x1017;  // u16 ms, 0 = off
 

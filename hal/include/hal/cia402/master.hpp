@@ -204,6 +204,7 @@ class Cia402Drive final : public hal::Drive {
   std::uint32_t abort_code_ = 0;
   bool needs_reboot_ = false;        // reset_fault() boots again (boot failure, NMT state or link lost)
   bool quick_stop_latched_ = false;  // the fault came while enabled and the reaction is quick_stop
+  bool reset_after_boot_ = false;    // a reset_fault() rebooted: a fault the drive reports at once is reset too
   std::uint16_t last_emcy_code_ = 0;
 
   // CiA 402 state machine.
