@@ -63,8 +63,8 @@ int bound(FaultCase f) {
     case FaultCase::drive_reported: return 2;    // the EMCY/TPDO arrives, the next tick latches
     case FaultCase::heartbeat_lost: return 2;    // the consumer time expires
     case FaultCase::feedback_missing: return 3;  // after the first missing TPDO's window closed (max_missed 2)
-    case FaultCase::drive_bus_off: return 3;  // the master latches at once; the drive's SYNC watch: > 2 periods
-    case FaultCase::host_timeout: return 1;  // the setpoint timeout expires
+    case FaultCase::drive_bus_off: return 3;     // the master latches at once; the drive's SYNC watch: > 2 periods
+    case FaultCase::host_timeout: return 1;      // the setpoint timeout expires
     case FaultCase::host_bus_off: return 1;
     case FaultCase::flood: return 0;
   }

@@ -136,8 +136,8 @@ constexpr MappingEntry decode_mapping(std::uint32_t v) noexcept {
 // ---- Other CiA 301 objects this subset uses ----------------------------------------------------------------------
 inline constexpr std::uint16_t kErrorRegister = 0x1001;
 inline constexpr std::uint16_t kCommunicationCyclePeriod = 0x1006;  // u32 us: the SYNC period (0: not watched)
-inline constexpr std::uint16_t kConsumerHeartbeatTime = 0x1016;  // sub n: node << 16 | time in ms
-inline constexpr std::uint16_t kProducerHeartbeatTime = 0x1017;  // u16 ms, 0 = off
+inline constexpr std::uint16_t kConsumerHeartbeatTime = 0x1016;     // sub n: node << 16 | time in ms
+inline constexpr std::uint16_t kProducerHeartbeatTime = 0x1017;     // u16 ms, 0 = off
 
 // Little-endian field access in a frame's data (PDO packing).
 std::uint32_t get_le(const CanFrame& f, std::size_t offset, std::size_t bytes) noexcept;
