@@ -39,3 +39,7 @@ set_tests_properties(axisd_stats_report PROPERTIES TIMEOUT 60)
 target_sources(axis_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/axis_image/can_loop.cpp)
 target_include_directories(axis_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/axis_image)
 target_link_libraries(axis_tests PRIVATE axis_emu_cases)
+
+# The soak, short (docs/testing.md "Soak"; tools/soak runs 24 simulated hours): 3 simulated minutes.
+add_test(NAME soak_short COMMAND $<TARGET_FILE:axis-soak> --minutes 3 --seed 7)
+set_tests_properties(soak_short PROPERTIES TIMEOUT 120)
