@@ -47,6 +47,10 @@ TEST_CASE("shipped: the firmware's shipped set equals axis-sim's defaults, for e
     CHECK(a.stability.check == s.stability.check);
     CHECK(a.stability.delay_ticks == s.stability.delay_ticks);
     CHECK(a.stability.min_k2 == s.stability.min_k2);
+    CHECK(a.faults.following_error_limit_counts == s.faults.following_error_limit_counts);
+    CHECK(a.faults.following_error_time_ms == s.faults.following_error_time_ms);
+    CHECK(a.faults.stall_time_ms == s.faults.stall_time_ms);
+    CHECK(a.faults.max_counts_per_tick == s.faults.max_counts_per_tick);
     CHECK(firmware::axis::validate(s) == firmware::axis::ParamError::ok);
   }
   CompensatorKind k{};

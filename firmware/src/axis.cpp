@@ -30,6 +30,9 @@ const char* to_string(Fault f) noexcept {
     case Fault::drive_bus_off: return "drive_bus_off";
     case Fault::drive_enable_timeout: return "drive_enable_timeout";
     case Fault::drive_state_lost: return "drive_state_lost";
+    case Fault::following_error: return "following_error";
+    case Fault::stall: return "stall";
+    case Fault::encoder_glitch: return "encoder_glitch";
   }
   return "unknown";
 }
@@ -98,6 +101,14 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   out.cpw_to_mps = p.metres_per_count * p.control_rate_hz / window;
   out.compensator.configure(p.compensator, p.control_rate_hz, 1.0F / out.cpw_to_mps, p.stability.delay_ticks);
   out.delayed = out.compensator.delayed();
+  // The fault times in whole ticks, never shorter than asked.
+  const auto ticks_of = [&p](std::int32_t ms) {
+    return static_cast<std::int32_t>(std::ceil(static_cast<float>(ms) * p.control_rate_hz / 1000.0F));
+  };
+  out.faults.following_error_limit_counts = p.faults.following_error_limit_counts;
+  out.faults.following_error_ticks = ticks_of(p.faults.following_error_time_ms);
+  out.faults.stall_ticks = ticks_of(p.faults.stall_time_ms);
+  out.faults.max_counts_per_tick = p.faults.max_counts_per_tick;
   return ParamError::ok;
 }
 
@@ -109,6 +120,9 @@ void BasicAxis<N>::apply(const Prepared& c) noexcept {
   cpw_to_mps_ = c.cpw_to_mps;
   compensator_ = c.compensator;  // configured and reset by prepare(): no state of the old law carries over
   delayed_ = c.delayed;
+  fault_ticks_ = c.faults;
+  following_error_ = {};
+  stall_ = {};
   estimator_.configure(c.params.velocity);
 }
 
@@ -127,6 +141,8 @@ bool BasicAxis<N>::enable() noexcept {
   if (state_ == AxisState::enabled || state_ == AxisState::enabling) return true;
   hold_on_next_tick_ = true;
   compensator_.reset();
+  following_error_ = {};
+  stall_ = {};
   drive_.enable();
   state_ = drive_.status().state == hal::DriveState::enabled ? AxisState::enabled : AxisState::enabling;
   return true;
@@ -177,6 +193,7 @@ void BasicAxis<N>::clear_fault() noexcept {
   fault_ = Fault::none;
   state_ = AxisState::disabled;
   estimator_.reset();
+  have_last_position_ = false;  // a glitch that faulted the axis is not compared against again
   drive_.reset_fault();
 }
 
@@ -227,6 +244,7 @@ void BasicAxis<N>::tick() noexcept {
   if (!fb.valid && booting) {
     drive_.command_torque(0.0F);
     estimator_.reset();
+    have_last_position_ = false;
     telemetry_.law = {};
     return;
   }
@@ -234,10 +252,27 @@ void BasicAxis<N>::tick() noexcept {
     if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::feedback_invalid);
     enter_fault(Fault::feedback_invalid);
     estimator_.reset();
+    have_last_position_ = false;
     telemetry_.law = {};
     return;
   }
   telemetry_.position_counts = fb.position_counts;
+
+  // Encoder glitch: a jump between two consecutive samples that no motion of the plant makes in one tick. Checked
+  // where the axis acts on the position (enabled, identifying); while disabled or enabling a jump (a drive that
+  // re-homes or reports its absolute position after boot) only re-bases the estimate.
+  const std::int64_t jump = static_cast<std::int64_t>(fb.position_counts) - last_position_counts_;
+  const std::int32_t max_jump = fault_ticks_.max_counts_per_tick;
+  const bool glitch = have_last_position_ && max_jump > 0 && (jump > max_jump || jump < -max_jump);
+  last_position_counts_ = fb.position_counts;
+  have_last_position_ = true;
+  if (glitch && (state_ == AxisState::enabled || state_ == AxisState::identifying)) {
+    if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::axis_fault);
+    enter_fault(Fault::encoder_glitch);
+    estimator_.reset();
+    telemetry_.law = {};
+    return;
+  }
 
   // Velocity estimate (tracked also while disabled, so enabling starts from a true estimate), in counts per window.
   const control::CountVelocity cv = estimator_.update(fb.position_counts);
@@ -289,12 +324,29 @@ void BasicAxis<N>::tick() noexcept {
   if (e64 > std::numeric_limits<std::int32_t>::max()) e64 = std::numeric_limits<std::int32_t>::max();
   if (e64 < std::numeric_limits<std::int32_t>::min()) e64 = std::numeric_limits<std::int32_t>::min();
 
+  // Following error (as a drive's 0x6065/0x6066): before the law, so that the tick that trips commands 0.
+  const std::int32_t fe_limit = fault_ticks_.following_error_limit_counts;
+  const bool over = fe_limit > 0 && (e64 > fe_limit || e64 < -static_cast<std::int64_t>(fe_limit));
+  if (following_error_.update(over, fault_ticks_.following_error_ticks)) {
+    enter_fault(Fault::following_error);
+    telemetry_.law = {};
+    return;
+  }
+
   // d >= 1 with proposed-sampled (configure): the delayed law, its own entry point, so that the delay-0 law keeps its
   // code. Each path ends in the same command step, so that the law's output stays in registers on either.
-  const auto command = [this](const LawOutput<V>& out) {
+  const auto command = [this, v_sign](const LawOutput<V>& out) {
     telemetry_.law = {N::to_float(out.u), N::to_float(out.u_f), N::to_float(out.u_c), out.u_sign, out.saturated};
     if (!std::isfinite(telemetry_.law.u_c)) {  // only float can get here; fixed point saturates
       enter_fault(Fault::non_finite_output);
+      return;
+    }
+    // Stall: full command and no motion. Position is all hal::Feedback has, so a frozen encoder under full command is
+    // the same observable, and calls for the same reaction.
+    const std::int32_t stall_ticks = fault_ticks_.stall_ticks;
+    if (stall_.update(stall_ticks > 0 && out.saturated && v_sign == 0, stall_ticks)) {
+      enter_fault(Fault::stall);
+      telemetry_.law.u_c = 0.0F;  // what the drive got
       return;
     }
     drive_.command_torque(telemetry_.law.u_c);

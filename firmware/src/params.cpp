@@ -41,6 +41,10 @@ const char* to_string(ParamError e) noexcept {
     case ParamError::sector_too_small:
       return "sampled loop: the sector [1, k2] certified by the discrete circle criterion has k2 below "
              "stability.min_k2 (default 2)";
+    case ParamError::following_error_limits:
+      return "following error: the limit must be in [0, 1e9] counts, its time in [0, 60000] ms";
+    case ParamError::stall_time: return "stall time must be in [0, 60000] ms";
+    case ParamError::encoder_glitch_limit: return "max_counts_per_tick must be in [0, 1e9] counts";
   }
   return "unknown error";
 }
@@ -83,6 +87,13 @@ ParamError validate(const AxisParams& p) noexcept {
       !in_range(p.plant.Kt, 1e-9F, 1e9F)) {
     return ParamError::plant_model;
   }
+  const auto& f = p.faults;
+  if (f.following_error_limit_counts < 0 || f.following_error_limit_counts > 1000000000 ||
+      f.following_error_time_ms < 0 || f.following_error_time_ms > 60000) {
+    return ParamError::following_error_limits;
+  }
+  if (f.stall_time_ms < 0 || f.stall_time_ms > 60000) return ParamError::stall_time;
+  if (f.max_counts_per_tick < 0 || f.max_counts_per_tick > 1000000000) return ParamError::encoder_glitch_limit;
   const auto& s = p.stability;
   if (s.delay_ticks < 0 || s.delay_ticks > StabilitySettings::kMaxDelayTicks || !in_range(s.min_k2, 1.0F, 1e6F)) {
     return ParamError::stability_settings;

@@ -39,7 +39,9 @@ struct MassDamper {
 };
 
 // An ideal drive in process on a MassDamper: an encoder (round(x / resolution)), the drive's torque clamp, the
-// zero-order hold, no delay (as the firmware sees a SimDrive). `fail` makes the feedback invalid while set.
+// zero-order hold, no delay (as the firmware sees a SimDrive). `fail` makes the feedback invalid while set. Scripted
+// sensor and plant faults: `offset_counts` is added to the reported position (an encoder glitch is a step of it),
+// `frozen` repeats the last reported position, `blocked` holds the mass where it is (an end stop, a jam).
 class FakeDrive final : public hal::Drive {
  public:
   explicit FakeDrive(double metres_per_count = 1e-6, double torque_limit = 100.0)
@@ -47,7 +49,8 @@ class FakeDrive final : public hal::Drive {
 
   hal::Feedback read_feedback() noexcept override {
     hal::Feedback fb;
-    fb.position_counts = static_cast<std::int32_t>(std::lround(plant.x_m / metres_per_count_));
+    if (!frozen) last_counts_ = static_cast<std::int32_t>(std::lround(plant.x_m / metres_per_count_)) + offset_counts;
+    fb.position_counts = last_counts_;
     fb.valid = !fail;
     return fb;
   }
@@ -57,13 +60,23 @@ class FakeDrive final : public hal::Drive {
   }
 
   // One control period with the latest command held.
-  void advance(double dt_s) { plant.advance(command_, dt_s); }
+  void advance(double dt_s) {
+    if (blocked) {
+      plant.v_mps = 0.0;
+      return;
+    }
+    plant.advance(command_, dt_s);
+  }
   [[nodiscard]] double command() const noexcept { return command_; }
 
   MassDamper plant;
   bool fail = false;
+  std::int32_t offset_counts = 0;
+  bool frozen = false;
+  bool blocked = false;
 
  private:
+  std::int32_t last_counts_ = 0;
   double metres_per_count_;
   double torque_limit_;
   double command_ = 0.0;

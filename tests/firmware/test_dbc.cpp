@@ -3,6 +3,7 @@
 // DBC reader (the subset the file uses: BO_, SG_ with multiplexing, VAL_, SIG_VALTYPE_) is enough.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -149,6 +150,28 @@ void put(const Signal& s, hal::CanFrame& f, double value) {
   std::uint64_t p = payload(f);
   p = (p & ~(mask << s.start)) | ((raw & mask) << s.start);
   for (std::size_t i = 0; i < 8; ++i) f.data[i] = static_cast<std::uint8_t>(p >> (8 * i));
+}
+
+// The DBC's protocol version, stated twice: VERSION "friction-axis protocol N" and BA_ "ProtocolVersion" N.
+std::pair<int, int> dbc_protocol_versions(const std::string& path) {
+  std::ifstream in(path);
+  REQUIRE(in.good());
+  int version = -1, attribute = -1;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::string kw;
+    ls >> kw;
+    if (kw == "VERSION") {
+      const std::string prefix = "VERSION \"friction-axis protocol ";
+      if (line.rfind(prefix, 0) == 0) version = std::atoi(line.c_str() + prefix.size());
+    } else if (kw == "BA_") {
+      std::string name;
+      ls >> name;
+      if (name == "\"ProtocolVersion\"") ls >> attribute;
+    }
+  }
+  return {version, attribute};
 }
 
 std::map<std::uint32_t, Message>& dbc() {
@@ -349,10 +372,12 @@ TEST_CASE("dbc: value tables name the firmware's states, faults, errors and kind
   }
   CHECK(state->values.size() == static_cast<std::size_t>(firmware::axis::AxisState::enabling) + 1);
   const Signal* fault = msg(Command::status).find("fault");
-  for (int i = 0; i <= static_cast<int>(firmware::axis::Fault::drive_state_lost); ++i) {
+  constexpr auto kLastFault = firmware::axis::Fault::encoder_glitch;
+  for (int i = 0; i <= static_cast<int>(kLastFault); ++i) {
     CHECK(fault->values.at(i) == firmware::axis::to_string(static_cast<firmware::axis::Fault>(i)));
   }
-  CHECK(fault->values.size() == static_cast<std::size_t>(firmware::axis::Fault::drive_state_lost) + 1);
+  CHECK(fault->values.size() == static_cast<std::size_t>(kLastFault) + 1);
+  CHECK(fault->max == static_cast<int>(kLastFault));
   const Signal* dstate = msg(Command::drive_status).find("drive_state");
   for (int i = 0; i <= static_cast<int>(hal::DriveState::fault); ++i) {
     CHECK(dstate->values.at(i) == hal::to_string(static_cast<hal::DriveState>(i)));
@@ -366,4 +391,11 @@ TEST_CASE("dbc: value tables name the firmware's states, faults, errors and kind
     CHECK(err->values.at(i) == to_string(static_cast<ErrorCode>(i)));
   }
   CHECK(err->values.size() == static_cast<std::size_t>(ErrorCode::busy) + 1);
+}
+
+TEST_CASE("dbc: the protocol version it states is the firmware's", "[dbc]") {
+  const auto [version, attribute] = dbc_protocol_versions(std::string(AXIS_SOURCE_DIR) + "/docs/axis.dbc");
+  CHECK(version == kProtocolVersion);
+  CHECK(attribute == kProtocolVersion);
+  CHECK(firmware::protocol::get(NodeConfig{}, ParamId::protocol_version).as_int() == kProtocolVersion);
 }

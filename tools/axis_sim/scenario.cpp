@@ -65,7 +65,9 @@ Metrics run_with(const SimConfig& cfg, Series* series) {
     }
     if (k < n) drive.advance(dt);
   }
-  return compute_metrics(t, y, v, cfg.step_m, cfg.encoder_resolution_m);
+  Metrics m = compute_metrics(t, y, v, cfg.step_m, cfg.encoder_resolution_m);
+  m.fault = static_cast<int>(axis.fault());
+  return m;
 }
 
 }  // namespace

@@ -22,6 +22,7 @@ struct Metrics {
   bool limit_cycle = false;                      // >= 4 reversals with peak-to-peak >= 2 counts over the last 0.5 s
   std::optional<double> settling_time_2pct_s;    // last time |e| left 2 % of |step|; empty if outside at the end
   std::optional<double> settling_time_1count_s;  // the same with a band of one encoder count
+  int fault = 0;                                 // firmware::axis::Fault at the end (latched: the first one), 0 none
 };
 
 // The metrics of a recorded response (y and v sampled at times t) to a step to target_m.

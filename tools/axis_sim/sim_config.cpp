@@ -95,6 +95,15 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   a.stability.check = c.stability_check != 0;
   a.stability.delay_ticks = std::max(c.delay_ticks, c.drive_delay_ticks);
   a.stability.min_k2 = static_cast<float>(c.min_k2);
+  // The shipped fault limits are counts and counts per tick at 1 um/count and 1 kHz (5 mm, 2 m/s): the same distance
+  // and speed in this run's counts and ticks (the ideal sensor's 1 nm at 100 kHz has 1000 times the counts).
+  const firmware::axis::FaultLimits shipped{};
+  const double mpc = static_cast<double>(a.metres_per_count);
+  const auto counts = [](double x) {
+    return static_cast<std::int32_t>(std::clamp(std::llround(x), 1LL, 1000000000LL));
+  };
+  a.faults.following_error_limit_counts = counts(shipped.following_error_limit_counts * 1e-6 / mpc);
+  a.faults.max_counts_per_tick = counts(shipped.max_counts_per_tick * 1e-6 * 1000.0 / (mpc * c.control_rate_hz));
   return a;
 }
 

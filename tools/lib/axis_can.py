@@ -21,7 +21,8 @@ ENABLE, DISABLE, CLEAR_FAULT, MOVE, SET_PARAM, GET_PARAM, HOST_HEARTBEAT = 0x01,
 STATUS, MOTION, PARAM_VALUE, ERROR, HEARTBEAT, ACK, DRIVE_STATUS = 0x10, 0x11, 0x12, 0x13, 0x14, 0x15, 0x16
 STATES = ["disabled", "enabled", "fault", "identifying", "enabling"]
 FAULTS = ["none", "feedback_invalid", "non_finite_output", "host_timeout", "drive_reported", "drive_heartbeat_lost",
-          "drive_feedback_timeout", "drive_boot_failed", "drive_bus_off", "drive_enable_timeout", "drive_state_lost"]
+          "drive_feedback_timeout", "drive_boot_failed", "drive_bus_off", "drive_enable_timeout", "drive_state_lost",
+          "following_error", "stall", "encoder_glitch"]
 DRIVE_IFACE = os.environ.get("AXIS_DRIVE_IFACE", "vcan1")  # the drive's own bus (docs/cia402.md)
 ERRORS = ["none", "wrong_length", "unknown_command", "unknown_parameter", "out_of_range", "not_finite",
           "not_enabled", "outside_soft_limits", "rejected", "read_only", "in_fault", "remote_frame", "busy"]

@@ -38,6 +38,10 @@ constexpr ParamInfo kTable[] = {
     f32(ParamId::profile_acceleration_mps2, "profile_acceleration_mps2", "m/s^2", 0.0F, 1000.0F),
     ParamInfo{ParamId::metres_per_count, "metres_per_count", ParamType::f32, "m", 0.0F, 1e-2F, 0, 0, true},
     ParamInfo{ParamId::control_rate_hz, "control_rate_hz", ParamType::f32, "Hz", 10.0F, 1e6F, 0, 0, true},
+    i32(ParamId::following_error_limit_counts, "following_error_limit_counts", "counts", 0, 1000000000),
+    i32(ParamId::following_error_time_ms, "following_error_time_ms", "ms", 0, 60000),
+    i32(ParamId::stall_time_ms, "stall_time_ms", "ms", 0, 60000),
+    i32(ParamId::max_counts_per_tick, "max_counts_per_tick", "counts", 0, 1000000000),
     ParamInfo{ParamId::protocol_version, "protocol_version", ParamType::i32, "", 0.0F, 0.0F, 0, 255, true},
 };
 constexpr std::size_t kCount = sizeof kTable / sizeof kTable[0];
@@ -88,6 +92,10 @@ ParamValue get(const NodeConfig& c, ParamId id) noexcept {
     case ParamId::profile_acceleration_mps2: return ParamValue::of_float(n.profile_acceleration_mps2);
     case ParamId::metres_per_count: return ParamValue::of_float(a.metres_per_count);
     case ParamId::control_rate_hz: return ParamValue::of_float(a.control_rate_hz);
+    case ParamId::following_error_limit_counts: return ParamValue::of_int(a.faults.following_error_limit_counts);
+    case ParamId::following_error_time_ms: return ParamValue::of_int(a.faults.following_error_time_ms);
+    case ParamId::stall_time_ms: return ParamValue::of_int(a.faults.stall_time_ms);
+    case ParamId::max_counts_per_tick: return ParamValue::of_int(a.faults.max_counts_per_tick);
     case ParamId::protocol_version: return ParamValue::of_int(kProtocolVersion);
   }
   return ParamValue{};
@@ -117,6 +125,10 @@ bool set(NodeConfig& c, ParamId id, ParamValue v) noexcept {
     case ParamId::timeout_action: n.timeout_action = static_cast<TimeoutAction>(i); return true;
     case ParamId::profile_velocity_mps: n.profile_velocity_mps = f; return true;
     case ParamId::profile_acceleration_mps2: n.profile_acceleration_mps2 = f; return true;
+    case ParamId::following_error_limit_counts: a.faults.following_error_limit_counts = i; return true;
+    case ParamId::following_error_time_ms: a.faults.following_error_time_ms = i; return true;
+    case ParamId::stall_time_ms: a.faults.stall_time_ms = i; return true;
+    case ParamId::max_counts_per_tick: a.faults.max_counts_per_tick = i; return true;
     case ParamId::metres_per_count:
     case ParamId::control_rate_hz:
     case ParamId::protocol_version: return false;

@@ -33,6 +33,10 @@ enum class Fault : std::uint8_t {
   drive_bus_off = 8,           // the drive's CAN controller is bus-off
   drive_enable_timeout = 9,    // the drive did not reach "enabled" in time
   drive_state_lost = 10,       // the drive left operation on its own while the axis was enabled
+  // Found by the axis itself (AxisParams::faults):
+  following_error = 11,  // |target - position| above the limit for longer than its time, while enabled
+  stall = 12,            // saturated command and no motion for stall_time_ms (also what frozen feedback looks like)
+  encoder_glitch = 13,   // the position jumped by more than max_counts_per_tick between two samples
 };
 // The axis fault for a drive fault (none for DriveFault::none).
 Fault fault_of(hal::DriveFault f) noexcept;
@@ -51,6 +55,28 @@ struct Telemetry {
   hal::DriveStatus drive{};  // the drive's status at this tick (kept as it was when a drive fault was latched)
 };
 
+// AxisParams::faults in the tick's units: counts and ticks (prepare() rounds the times once).
+struct FaultTicks {
+  std::int32_t following_error_limit_counts = 0;  // 0: off
+  std::int32_t following_error_ticks = 0;         // trips when over the limit for this many ticks after the first
+  std::int32_t stall_ticks = 0;                   // 0: off
+  std::int32_t max_counts_per_tick = 0;           // 0: off
+};
+
+// How long a condition has held, in consecutive ticks: bounded (saturates once tripped), no history.
+struct Persistence {
+  std::int32_t ticks = 0;
+  // True from the tick at which `holds` has been true `limit` ticks after the first tick that saw it.
+  constexpr bool update(bool holds, std::int32_t limit) noexcept {
+    if (!holds) {
+      ticks = 0;
+      return false;
+    }
+    if (ticks <= limit) ticks++;
+    return ticks > limit;
+  }
+};
+
 // A parameter set validated (stability certificate included) and turned into what the tick runs: prepared in the
 // main loop, taken over by the tick with BasicAxis::apply (docs/architecture.md "Contexts").
 template <typename N>
@@ -60,6 +86,7 @@ struct PreparedConfig {
   float cpw_to_mps = 0.0F;  // one count per velocity window, in m/s
   control::Compensator<N> compensator{};
   bool delayed = false;  // the tick runs control_law_delayed (proposed-sampled at d >= 1)
+  FaultTicks faults{};
 };
 
 // N: the number policy of the control path (control/numeric.hpp). `Axis` is the build's default.
@@ -135,6 +162,11 @@ class BasicAxis {
   bool awaiting_sample_ = false;  // the drive was not ready and has sent no valid sample since
   bool delayed_ = false;          // the tick runs control_law_delayed (proposed-sampled at d >= 1, set by apply)
   std::int32_t target_counts_ = 0;
+  FaultTicks fault_ticks_{};
+  Persistence following_error_{};
+  Persistence stall_{};
+  bool have_last_position_ = false;  // last_position_counts_ is a valid sample of the previous tick
+  std::int32_t last_position_counts_ = 0;
   Telemetry telemetry_{};
 };
 

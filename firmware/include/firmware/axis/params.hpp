@@ -31,6 +31,21 @@ struct StabilitySettings {
   float min_k2 = 2.0F;  // the sampled loop must be certified for the sector [1, k2] with k2 >= this; [1, 1e6]
 };
 
+// Faults the axis finds itself (docs/architecture.md "Faults the axis finds"). Each trips enter_fault: command 0, drive
+// disabled, latched until clear_fault(). Times are rounded to ticks once, in prepare(); the tick compares integers.
+// The defaults are generous for the shipped tuning: none trips on the paper's cases or the sweep's steps.
+struct FaultLimits {
+  // |target - position| above this for following_error_time_ms while enabled (CiA 402 0x6065/0x6066); 0 = off.
+  std::int32_t following_error_limit_counts = 5000;  // [0, 1e9]
+  std::int32_t following_error_time_ms = 100;        // [0, 60000]; 0 = at the first tick over the limit
+  // Command saturated at the torque limit and velocity estimate 0 for this long while enabled; 0 = off. On
+  // hal::Feedback (no sample counter) a frozen encoder under full command looks the same: this covers both.
+  std::int32_t stall_time_ms = 500;  // [0, 60000]
+  // A position change between two consecutive samples larger than the plant can move in one tick, while enabled or
+  // identifying; 0 = off. 2000 counts/tick = 2 m/s at 1 um/count and 1 kHz.
+  std::int32_t max_counts_per_tick = 2000;  // [0, 1e9]
+};
+
 struct AxisParams {
   float control_rate_hz = 1000.0F;
   float metres_per_count = 1e-6F;  // encoder resolution
@@ -46,30 +61,37 @@ struct AxisParams {
   float torque_limit = 100.0F;  // |u_c| is clamped to this (controller units; N with Kt = 1)
   PlantModel plant{};
   StabilitySettings stability{};
+  FaultLimits faults{};
 };
 
 // Why a parameter set was refused. The previous parameters stay in force.
 enum class ParamError : std::uint8_t {
   ok = 0,
-  control_rate,        // not finite or outside [10, 1e6] Hz
-  metres_per_count,    // not finite or outside (0, 1e-2] m
-  gains,               // Kp or Kd not finite, negative or above 1e9
-  compensator_kind,    // not one of CompensatorKind
-  compensator_value,   // an f_o, f_u, f_hat or the Kubo threshold not finite, negative or above 1e6
-  velocity_window,     // window_ticks outside [1, kMaxWindowTicks]
-  velocity_zero_band,  // zero_band_counts outside [0, 1e6] or velocity_zero_band_mps not finite/negative
-  u_zero_band,         // not finite, negative or above 1e6
-  torque_limit,        // not finite, not positive or above 1e6
-  target,              // a target position not finite or outside the 32-bit count range
-  target_band,         // target_band_counts outside [0, 1e6]
-  breakaway_ramp,      // either breakaway ramp outside [0, 1e9] N/s, or its margin or backoff outside [0, 1e6] N
-  fixed_range,         // fixed-point build: a scaled gain outside +-127 N/count or a force outside +-32000 N
-  plant_model,         // J or Kt not finite or outside (0, 1e9], B not finite or outside [0, 1e9]
-  stability_settings,  // delay_ticks outside [0, kMaxDelayTicks], min_k2 not finite or outside [1, 1e6]
+  control_rate = 1,         // not finite or outside [10, 1e6] Hz
+  metres_per_count = 2,     // not finite or outside (0, 1e-2] m
+  gains = 3,                // Kp or Kd not finite, negative or above 1e9
+  compensator_kind = 4,     // not one of CompensatorKind
+  compensator_value = 5,    // an f_o, f_u, f_hat or the Kubo threshold not finite, negative or above 1e6
+  velocity_window = 6,      // window_ticks outside [1, kMaxWindowTicks]
+  velocity_zero_band = 7,   // zero_band_counts outside [0, 1e6] or velocity_zero_band_mps not finite/negative
+  u_zero_band = 8,          // not finite, negative or above 1e6
+  torque_limit = 9,         // not finite, not positive or above 1e6
+  target = 10,              // a target position not finite or outside the 32-bit count range
+  target_band = 11,         // target_band_counts outside [0, 1e6]
+  breakaway_ramp = 12,      // either breakaway ramp outside [0, 1e9] N/s, or its margin or backoff outside [0, 1e6] N
+  fixed_range = 13,         // fixed-point build: a scaled gain outside +-127 N/count or a force outside +-32000 N
+  plant_model = 14,         // J or Kt not finite or outside (0, 1e9], B not finite or outside [0, 1e9]
+  stability_settings = 15,  // delay_ticks outside [0, kMaxDelayTicks], min_k2 not finite or outside [1, 1e6]
   // The stability certificate (checked last; stability::format gives the figures):
-  eq7_violated,      // (J*Kp - B*Kd)/(Kt*Kd^2) > 1: the continuous loop is not certified (Eq. 7)
-  sampled_unstable,  // the sampled linear loop is unstable at the control rate (k = 1)
-  sector_too_small,  // the discrete circle criterion certifies [1, k2] with k2 < stability.min_k2
+  eq7_violated = 16,      // (J*Kp - B*Kd)/(Kt*Kd^2) > 1: the continuous loop is not certified (Eq. 7)
+  sampled_unstable = 17,  // the sampled linear loop is unstable at the control rate (k = 1)
+  sector_too_small = 18,  // the discrete circle criterion certifies [1, k2] with k2 < stability.min_k2
+  // Appended (the values are on the wire: ERROR rejected's detail); checked with the range checks, before the
+  // certificate:
+  following_error_limits =
+      19,           // following_error_limit_counts outside [0, 1e9] or following_error_time_ms outside [0, 60000]
+  stall_time = 20,  // stall_time_ms outside [0, 60000]
+  encoder_glitch_limit = 21,  // max_counts_per_tick outside [0, 1e9]
 };
 
 const char* to_string(ParamError e) noexcept;

@@ -11,29 +11,35 @@
 
 namespace firmware::protocol {
 
-inline constexpr std::int32_t kProtocolVersion = 1;
+// Raised when the wire contract changes (docs/protocol.md, the DBC's ProtocolVersion; axisctl refuses another one).
+// 2: the faults 11-13 and the parameters 19-22.
+inline constexpr std::int32_t kProtocolVersion = 2;
 
 enum class ParamId : std::uint8_t {
-  kp = 0,                          // N/m
-  kd = 1,                          // N*s/m
-  compensator = 2,                 // firmware::control::CompensatorKind
-  fo_pos = 3,                      // N, Eq. (4) over-compensation, +x
-  fo_neg = 4,                      // N, -x (a magnitude)
-  fu_pos = 5,                      // N, Eq. (4) under-compensation, +x
-  fu_neg = 6,                      // N
-  f_hat_pos = 7,                   // N, Eq. (1) / Kubo estimate, +x
-  f_hat_neg = 8,                   // N
-  soft_limit_min_counts = 9,       // counts
-  soft_limit_max_counts = 10,      // counts
-  torque_limit_N = 11,             // N (controller units with Kt = 1)
-  status_rate_hz = 12,             // Hz, 0 = no status frames
-  setpoint_timeout_ms = 13,        // ms, 0 = off
-  timeout_action = 14,             // TimeoutAction
-  profile_velocity_mps = 15,       // m/s, 0 = unlimited
-  profile_acceleration_mps2 = 16,  // m/s^2, 0 = unlimited
-  metres_per_count = 17,           // m, read-only: the encoder scale, for clients that work in metres
-  control_rate_hz = 18,            // Hz, read-only: one tick is 1/control_rate_hz
-  protocol_version = 31,           // read-only
+  kp = 0,                             // N/m
+  kd = 1,                             // N*s/m
+  compensator = 2,                    // firmware::control::CompensatorKind
+  fo_pos = 3,                         // N, Eq. (4) over-compensation, +x
+  fo_neg = 4,                         // N, -x (a magnitude)
+  fu_pos = 5,                         // N, Eq. (4) under-compensation, +x
+  fu_neg = 6,                         // N
+  f_hat_pos = 7,                      // N, Eq. (1) / Kubo estimate, +x
+  f_hat_neg = 8,                      // N
+  soft_limit_min_counts = 9,          // counts
+  soft_limit_max_counts = 10,         // counts
+  torque_limit_N = 11,                // N (controller units with Kt = 1)
+  status_rate_hz = 12,                // Hz, 0 = no status frames
+  setpoint_timeout_ms = 13,           // ms, 0 = off
+  timeout_action = 14,                // TimeoutAction
+  profile_velocity_mps = 15,          // m/s, 0 = unlimited
+  profile_acceleration_mps2 = 16,     // m/s^2, 0 = unlimited
+  metres_per_count = 17,              // m, read-only: the encoder scale, for clients that work in metres
+  control_rate_hz = 18,               // Hz, read-only: one tick is 1/control_rate_hz
+  following_error_limit_counts = 19,  // counts, 0 = off (AxisParams::faults)
+  following_error_time_ms = 20,       // ms
+  stall_time_ms = 21,                 // ms, 0 = off
+  max_counts_per_tick = 22,           // counts, 0 = off: the encoder-glitch limit
+  protocol_version = 31,              // read-only
 };
 
 enum class ParamType : std::uint8_t { f32 = 0, i32 = 1 };
