@@ -197,3 +197,40 @@ TEST_CASE("axisctl explains ERROR replies", "[axisctl]") {
   r.error_command = static_cast<std::uint8_t>(protocol::Command::enable);
   CHECK(error_text(r) == "in_fault");
 }
+
+TEST_CASE("axisctl refuses a node of another protocol version with exit 6", "[axisctl][version]") {
+  CHECK(kExitVersion == 6);
+  CHECK(protocol_version_mismatch(1, protocol::kProtocolVersion).empty());
+  const std::string older = protocol_version_mismatch(3, protocol::kProtocolVersion - 1);
+  CHECK(older == "node 3 speaks protocol version " + std::to_string(protocol::kProtocolVersion - 1) +
+                     ", axisctl speaks " + std::to_string(protocol::kProtocolVersion) +
+                     ": use the axisctl built with that node's firmware");
+  CHECK_FALSE(protocol_version_mismatch(1, protocol::kProtocolVersion + 1).empty());
+  CHECK_FALSE(protocol_version_mismatch(1, 0).empty());
+  CHECK(tool_help().find("6  the node speaks another protocol version") != std::string::npos);
+}
+
+TEST_CASE("axisctl's names of the wire's enumerations", "[axisctl][wire]") {
+  // The names axisctl prints and accepts for the enumerated values (tests/firmware/test_wire_contract.cpp pins the
+  // values themselves).
+  const protocol::ParamInfo* comp = protocol::find_param("compensator");
+  const protocol::ParamInfo* action = protocol::find_param("timeout_action");
+  REQUIRE(comp != nullptr);
+  REQUIRE(action != nullptr);
+  const char* kinds[] = {"none", "conventional", "kubo", "proposed", "proposed-sampled"};
+  for (int i = 0; i <= comp->max_i; ++i) {
+    CHECK(param_value_name(*comp, protocol::ParamValue::of_int(i)) == kinds[i]);
+    CHECK(parse_param_value(*comp, kinds[i]).as_int() == i);
+  }
+  CHECK(param_value_name(*comp, protocol::ParamValue::of_int(comp->max_i + 1)).empty());
+  const char* actions[] = {"hold", "disable", "fault"};
+  for (int i = 0; i <= action->max_i; ++i) {
+    CHECK(param_value_name(*action, protocol::ParamValue::of_int(i)) == actions[i]);
+  }
+  CHECK(std::string(fault_name(11)) == "following_error");
+  CHECK(std::string(fault_name(12)) == "stall");
+  CHECK(std::string(fault_name(13)) == "encoder_glitch");
+  CHECK(std::string(state_name(4)) == "enabling");
+  CHECK(flag_names(0x40) == "0x40");
+  CHECK(flag_names(0x21) == "profile_active,errors_suppressed");
+}

@@ -391,6 +391,16 @@ TEST_CASE("dbc: value tables name the firmware's states, faults, errors and kind
     CHECK(err->values.at(i) == to_string(static_cast<ErrorCode>(i)));
   }
   CHECK(err->values.size() == static_cast<std::size_t>(ErrorCode::busy) + 1);
+  // The enumerated parameters' values (test_wire_contract.cpp pins the same names and values).
+  const std::map<long, std::string> kinds = {
+      {0, "none"}, {1, "conventional"}, {2, "kubo"}, {3, "proposed"}, {4, "proposed_sampled"}};
+  const std::map<long, std::string> actions = {{0, "hold"}, {1, "disable"}, {2, "fault"}};
+  for (Command c : {Command::set_param, Command::param_value}) {
+    CHECK(msg(c).find("compensator", static_cast<int>(ParamId::compensator))->values == kinds);
+    CHECK(msg(c).find("timeout_action", static_cast<int>(ParamId::timeout_action))->values == actions);
+  }
+  CHECK(kinds.rbegin()->first == static_cast<long>(firmware::control::CompensatorKind::proposed_sampled));
+  CHECK(actions.rbegin()->first == static_cast<long>(TimeoutAction::fault));
 }
 
 TEST_CASE("dbc: the protocol version it states is the firmware's", "[dbc]") {

@@ -16,7 +16,8 @@ const char* const kExitText =
     "     parameter set broke)\n"
     "  3  timeout: no reply within --timeout, or a --wait that did not finish within --wait-timeout\n"
     "  4  CAN interface error (no CAN in the kernel, no such interface, down, permissions)\n"
-    "  5  the axis faulted, or was disabled, while axisctl waited for it\n";
+    "  5  the axis faulted, or was disabled, while axisctl waited for it\n"
+    "  6  the node speaks another protocol version (axisctl reads protocol_version before its first request)\n";
 
 const OptionSpec* find_option(const std::vector<OptionSpec>& specs, const std::string& name) {
   for (const auto& o : specs) {

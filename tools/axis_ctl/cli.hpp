@@ -17,6 +17,7 @@ enum ExitCode : int {
   kExitTimeout = 3,  // no reply within --timeout, or a --wait that did not finish within --wait-timeout
   kExitBus = 4,      // the CAN interface could not be opened or failed
   kExitFaulted = 5,  // the axis faulted (or was disabled) while axisctl waited for it
+  kExitVersion = 6,  // the node reports another protocol_version than axisctl's (or none)
 };
 
 // Thrown for a bad command line: main prints the message and exits with kExitUsage.

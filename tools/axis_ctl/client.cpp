@@ -6,6 +6,8 @@
 #include <cstring>
 #include <thread>
 
+#include "values.hpp"
+
 namespace axisctl {
 namespace {
 
@@ -61,7 +63,23 @@ std::optional<Reply> Client::wait_for(Match match, std::int64_t deadline_ns) {
   }
 }
 
+void Client::ensure_protocol_version(std::uint8_t node) {
+  if (!version_checked_.insert(node).second) return;  // inserted first: the GET_PARAM below does not check again
+  const auto id = static_cast<std::uint8_t>(protocol::ParamId::protocol_version);
+  std::int32_t reported = 0;
+  try {
+    reported = get_param(node, id).as_int();
+  } catch (const Failure& f) {
+    if (f.exit_code != kExitRefused) throw;  // no answer: a timeout like any other
+    throw Failure(kExitVersion, node_text(node) + " does not report a protocol version (" + f.what() +
+                                    "): not a node of this protocol, or a firmware older than axisctl");
+  }
+  const std::string mismatch = protocol_version_mismatch(node, reported);
+  if (!mismatch.empty()) throw Failure(kExitVersion, mismatch);
+}
+
 void Client::command_all(const std::vector<Request>& requests) {
+  for (const auto& q : requests) ensure_protocol_version(q.node);
   for (const auto& q : requests) send(q.frame);
   std::vector<bool> answered(requests.size(), false);
   std::size_t left = requests.size();
@@ -98,6 +116,7 @@ void Client::command_all(const std::vector<Request>& requests) {
 }
 
 protocol::ParamValue Client::get_param(std::uint8_t node, std::uint8_t raw_id) {
+  ensure_protocol_version(node);
   const auto cmd = static_cast<std::uint8_t>(protocol::Command::get_param);
   send(protocol::encode_get_param(node, static_cast<protocol::ParamId>(raw_id)));
   const auto r = wait_for(
@@ -115,6 +134,7 @@ protocol::ParamValue Client::get_param(std::uint8_t node, std::uint8_t raw_id) {
 protocol::ParamValue Client::set_param(std::uint8_t node, protocol::ParamId id, protocol::ParamValue v) {
   const auto cmd = static_cast<std::uint8_t>(protocol::Command::set_param);
   const auto raw_id = static_cast<std::uint8_t>(id);
+  ensure_protocol_version(node);
   send(protocol::encode_set_param(node, id, v));
   const auto r = wait_for(
       [&](const Reply& x) {
@@ -177,6 +197,7 @@ std::vector<StatusPair> Client::collect(const std::vector<std::uint8_t>& nodes,
 }
 
 std::vector<StatusPair> Client::next_pairs(const std::vector<std::uint8_t>& nodes, std::uint16_t lockstep_ticks) {
+  for (auto n : nodes) ensure_protocol_version(n);
   if (!options_.lockstep) return collect(nodes, {});
   if (lockstep_ticks == 0) lockstep_ticks = 1;
   bool all_known = true;

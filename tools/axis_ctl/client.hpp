@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -26,6 +27,9 @@ class Client {
   Client(hal::socketcan::SocketCanBus& bus, const GlobalOptions& options) : bus_(bus), options_(options) {}
 
   void send(const hal::CanFrame& f);
+  // Reads the node's protocol_version once, before the first request to it; another version (or none) throws
+  // Failure(kExitVersion). Every request below calls it; a command that only sends (heartbeat) calls it itself.
+  void ensure_protocol_version(std::uint8_t node);
 
   // enable, disable, clear_fault, move: sends the frame and waits for its ACK; an ERROR reply throws (exit 2).
   struct Request {
@@ -62,6 +66,7 @@ class Client {
   GlobalOptions options_;
   std::map<std::uint8_t, std::uint16_t> node_tick_;  // lock-step: each node's last MOTION tick
   std::uint64_t ticks_advanced_ = 0;
+  std::set<std::uint8_t> version_checked_;
 };
 
 std::int64_t now_ns();

@@ -335,6 +335,7 @@ int heartbeat(const Invocation& inv, Client& client) {
   if (duration_s < 0.0) throw UsageError("--duration must not be negative");
   const auto beats = static_cast<long long>(std::llround(duration_s * rate_hz));
   const hal::CanFrame hb = protocol::encode_simple(node, Command::host_heartbeat);
+  client.ensure_protocol_version(node);  // heartbeats are never answered: ask before the first one
   if (inv.global.lockstep) {
     const double control_rate_hz = client.get_float(node, ParamId::control_rate_hz);
     const double ticks = std::nearbyint(control_rate_hz / rate_hz);

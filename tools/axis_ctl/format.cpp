@@ -39,7 +39,7 @@ std::string flag_names(std::uint8_t flags) {
     if (!out.empty()) out += ",";
     out += f.name;
   }
-  const auto unknown = static_cast<std::uint8_t>(flags & 0xC0U);
+  const auto unknown = static_cast<std::uint8_t>(flags & ~protocol::kFlagsDefined);
   if (unknown != 0) {
     char buf[16];
     std::snprintf(buf, sizeof buf, "0x%02x", unknown);

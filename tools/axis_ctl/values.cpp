@@ -35,6 +35,14 @@ std::string fmt(const char* format, double v) {
 
 }  // namespace
 
+std::string protocol_version_mismatch(std::uint8_t node, std::int32_t reported) {
+  const std::int32_t own = firmware::protocol::kProtocolVersion;
+  if (reported == own) return {};
+  // Frames and parameters differ between versions: reading another's STATUS or parameter ids would be guesswork.
+  return "node " + std::to_string(node) + " speaks protocol version " + std::to_string(reported) + ", axisctl speaks " +
+         std::to_string(own) + ": use the axisctl built with that node's firmware";
+}
+
 std::int32_t metres_to_counts(double position_m, double metres_per_count) {
   if (!(metres_per_count > 0.0) || !std::isfinite(metres_per_count)) {
     throw UsageError("the node reports metres_per_count = " + fmt("%g", metres_per_count) + ", cannot convert metres");

@@ -37,6 +37,10 @@ std::string format_param_value(const firmware::protocol::ParamInfo& info, firmwa
 // The name of an enumerated value (compensator, timeout_action), or "" for other parameters or unknown values.
 std::string param_value_name(const firmware::protocol::ParamInfo& info, firmware::protocol::ParamValue v);
 
+// The protocol version a node reported (GET_PARAM protocol_version) against axisctl's own
+// (firmware::protocol::kProtocolVersion): "" when they are the same, else the message that goes with kExitVersion.
+std::string protocol_version_mismatch(std::uint8_t node, std::int32_t reported);
+
 // A float as JSON (null for NaN or infinity) and as text, with 9 significant digits (exact round trip of a float).
 std::string json_number(double v);
 std::string json_string(const std::string& s);

@@ -67,6 +67,9 @@ inline constexpr std::uint8_t kFlagHostTimeout = 1U << 2;       // the setpoint 
 inline constexpr std::uint8_t kFlagBusWarning = 1U << 3;        // CAN controller error warning or passive
 inline constexpr std::uint8_t kFlagNodeConflict = 1U << 4;      // frames with this node's axis -> host ids were seen
 inline constexpr std::uint8_t kFlagErrorsSuppressed = 1U << 5;  // some error replies were dropped (reply budget)
+// Every flag above (a new flag joins it; tests/firmware/test_wire_contract.cpp pins it). Other bits are 0 on the wire.
+inline constexpr std::uint8_t kFlagsDefined =
+    kFlagProfileActive | kFlagAtTarget | kFlagHostTimeout | kFlagBusWarning | kFlagNodeConflict | kFlagErrorsSuppressed;
 
 // Scales of the packed fields (the DBC's factors).
 inline constexpr float kMoveVelocityUnit_mps = 1e-4F;    // MOVE max velocity: uint16, 0 = parameter default
