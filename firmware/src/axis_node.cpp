@@ -254,6 +254,7 @@ void AxisNode::apply_node_settings() noexcept {
   timeout_ticks_ =
       static_cast<std::uint32_t>(std::nearbyint(static_cast<float>(n.setpoint_timeout_ms) * rate / 1000.0F));
   if (n.setpoint_timeout_ms > 0 && timeout_ticks_ == 0) timeout_ticks_ = 1;
+  profile_.set_limits(n.soft_limit_min_counts, n.soft_limit_max_counts);
   // A soft limit that moved inside the current target takes effect now: the profile stops at the nearer limit.
   const std::int32_t t = profile_.target_counts();
   if (profile_.active() && (t < n.soft_limit_min_counts || t > n.soft_limit_max_counts)) {

@@ -3,15 +3,6 @@
 #include <cmath>
 
 namespace firmware::control {
-namespace {
-
-std::int32_t saturate_i32(float x) noexcept {
-  if (!(x > -2147483520.0F)) return -2147483647 - 1;  // the float neighbours of +-2^31
-  if (x > 2147483520.0F) return 2147483647;
-  return static_cast<std::int32_t>(x);
-}
-
-}  // namespace
 
 void TrapezoidalProfile::configure(float metres_per_count, float control_rate_hz) noexcept {
   mps_to_cpt_ = 1.0F / (metres_per_count * control_rate_hz);
@@ -33,31 +24,55 @@ std::int32_t TrapezoidalProfile::setpoint_counts() const noexcept {
   return static_cast<std::int32_t>(p);
 }
 
-void TrapezoidalProfile::move_to(std::int32_t target_counts, float max_velocity_mps,
-                                 float max_acceleration_mps2) noexcept {
+void TrapezoidalProfile::set_limits(std::int32_t min_counts, std::int32_t max_counts) noexcept {
+  min_ = min_counts;
+  max_ = max_counts;
+}
+
+void TrapezoidalProfile::retarget(std::int32_t target_counts) noexcept {
   // Rebase on the current setpoint so that the float offset stays small; keep its fraction and the velocity.
   const std::int32_t here = setpoint_counts();
   offset_ -= std::nearbyint(offset_);
   origin_ = here;
   target_ = target_counts;
+  active_ = true;
+}
+
+void TrapezoidalProfile::move_to(std::int32_t target_counts, float max_velocity_mps,
+                                 float max_acceleration_mps2) noexcept {
+  retarget(target_counts < min_ ? min_ : (target_counts > max_ ? max_ : target_counts));
   vmax_ = max_velocity_mps > 0.0F ? max_velocity_mps * mps_to_cpt_ : 0.0F;
   amax_ = max_acceleration_mps2 > 0.0F ? max_acceleration_mps2 * mps2_to_cpt2_ : 0.0F;
-  active_ = true;
 }
 
 void TrapezoidalProfile::stop() noexcept {
   if (!active_) return;
-  if (amax_ <= 0.0F) {
-    const std::int32_t here = setpoint_counts();
+  const std::int32_t here = setpoint_counts();
+  if (amax_ <= 0.0F || velocity_ == 0.0F) {
     reset(here);
     return;
   }
-  const float brake = velocity_ * velocity_ / (2.0F * amax_);
-  const float stop_at = offset_ + (velocity_ > 0.0F ? brake : -brake);
-  const std::int32_t stop_counts = saturate_i32(static_cast<float>(origin_) + std::nearbyint(stop_at));
-  const float v = velocity_;
-  move_to(stop_counts, vmax_ > 0.0F ? vmax_ / mps_to_cpt_ : 0.0F, amax_ / mps2_to_cpt2_);
-  velocity_ = v;
+  // step()'s braking from v covers v^2/(2a) - v/2 (it brakes in whole ticks, each after its move): stopping over
+  // v^2/(2a) instead ended v/2 past a target the move was already braking to.
+  const float speed = std::fabs(velocity_);
+  float brake = speed * speed / (2.0F * amax_) - 0.5F * speed;
+  if (brake < 0.0F) brake = 0.0F;
+  if (brake > 4.0e9F) brake = 4.0e9F;  // beyond any int32 distance: the clamps below decide
+  // Whole counts, rounded away from here: a little more room than the braking needs keeps it within the limit.
+  const bool up = velocity_ > 0.0F;
+  const float stop_at = up ? std::ceil(offset_ + brake) : std::floor(offset_ - brake);
+  std::int64_t stop = static_cast<std::int64_t>(origin_) + static_cast<std::int64_t>(stop_at);
+  // Never past the target the move is heading for, nor outside the soft limits (nor further out than here).
+  if (up) {
+    if (target_ >= here && stop >= target_) return;  // the move already brakes to its target: it goes on
+    const std::int32_t hi = here > max_ ? here : max_;
+    if (stop > hi) stop = hi;
+  } else {
+    if (target_ <= here && stop <= target_) return;
+    const std::int32_t lo = here < min_ ? here : min_;
+    if (stop < lo) stop = lo;
+  }
+  retarget(static_cast<std::int32_t>(stop));  // between here and a limit: an int32
 }
 
 std::int32_t TrapezoidalProfile::step() noexcept {

@@ -2,6 +2,7 @@
 // answered as docs/protocol.md says, malformed frames refused without a change, soft limits, the setpoint timeout,
 // the reply budget. The cases whose figures come from the simulated stick-slip plant (positions reached, random
 // frames in closed loop): tests/test_axis_node_closed_loop.cpp.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <vector>
 
@@ -218,5 +219,28 @@ TEST_CASE("node: the setpoint timeout counts only while enabled, and its disable
     rig.node.tick();  // tick 100 since the enable: the law commands the move, then the timeout fires
     CHECK(rig.node.counters().timeouts == 1);
     CHECK(rig.drive.command() == 0.0);
+  }
+}
+
+TEST_CASE("node: the timeout's hold while decelerating to a soft limit stays inside it", "[node]") {
+  // Fuzzing found the hold (TrapezoidalProfile::stop) landing about v/2 counts past a move's target that sat at the
+  // soft limit. Every timeout tick through the deceleration phase: the setpoint never passes the limit.
+  for (int timeout_ms = 100; timeout_ms <= 160; ++timeout_ms) {
+    INFO("timeout " << timeout_ms << " ms");
+    Rig rig;
+    rig.request(protocol::encode_set_param(Rig::kNode, ParamId::soft_limit_max_counts, ParamValue::of_int(10000)));
+    rig.request(protocol::encode_set_param(Rig::kNode, ParamId::setpoint_timeout_ms, ParamValue::of_int(timeout_ms)));
+    rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
+    rig.ticks(1);
+    rig.send(protocol::encode_simple(Rig::kNode, Command::host_heartbeat));  // arms the timeout
+    rig.send(protocol::encode_move(Rig::kNode, 10000, 0.1F, 2.0F));          // 100 counts/tick, 2 counts/tick^2
+    std::int32_t furthest = 0;
+    for (int i = 0; i < 400; ++i) {
+      rig.ticks(1);
+      furthest = std::max(furthest, rig.ax.telemetry().target_counts);
+    }
+    CHECK(rig.node.counters().timeouts == 1);
+    CHECK_FALSE(rig.node.profile().active());
+    REQUIRE(furthest <= 10000);
   }
 }

@@ -1,4 +1,5 @@
 // The MOVE profile: lands exactly on the target, respects the velocity and acceleration limits, replans mid-move.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
@@ -123,4 +124,59 @@ TEST_CASE("profile: extreme targets do not wrap", "[trajectory]") {
   p.move_to(-2147483000, 1.0F, 0.0F);
   const Run r = run(p);
   CHECK(r.final_counts == -2147483000);
+}
+
+TEST_CASE("profile: a stop while decelerating never ends past the move's target", "[trajectory]") {
+  // Fuzzing found stop() braking over v^2/2a while the per-tick braking covers v^2/2a - v/2: a stop in the
+  // deceleration phase landed about v/2 counts past the target (past a soft limit when the target sat at it).
+  TrapezoidalProfile p;
+  p.configure(1e-6F, 1000.0F);  // 100 counts/tick, 2 counts/tick^2
+  for (const std::int32_t target : {10000, -10000, 3001, -777}) {
+    for (int stop_tick = 1; stop_tick < 200; ++stop_tick) {
+      p.reset(0);
+      p.move_to(target, 0.1F, 2.0F);
+      for (int i = 0; i < stop_tick && p.active(); ++i) p.step();
+      const float v = p.velocity_counts_per_tick();
+      p.stop();
+      std::int32_t furthest = p.setpoint_counts();
+      double prev_v = v;
+      std::int32_t prev = furthest;
+      int ticks = 0;
+      while (p.active() && ticks++ < 10000) {
+        const std::int32_t s = p.step();
+        furthest = target > 0 ? std::max(furthest, s) : std::min(furthest, s);
+        // Braking at the move's limit: the rounding to counts and the landing tick aside.
+        if (p.active()) CHECK(std::fabs((s - prev) - prev_v) <= 2.0 + 1.0);
+        prev_v = s - prev;
+        prev = s;
+      }
+      INFO("target " << target << ", stop at tick " << stop_tick << ", v " << v);
+      REQUIRE_FALSE(p.active());
+      if (target > 0) REQUIRE(furthest <= target);
+      if (target < 0) REQUIRE(furthest >= target);
+    }
+  }
+}
+
+TEST_CASE("profile: a stop never ends outside the soft limits", "[trajectory]") {
+  // Reversing at a low acceleration next to the upper limit, then stopped: the braking at that acceleration would
+  // need 9000 counts, the limit leaves far fewer; the stop ends at the limit, not beyond.
+  TrapezoidalProfile p;
+  p.configure(1e-6F, 1000.0F);
+  p.set_limits(-5000, 5000);
+  p.reset(0);
+  p.move_to(5000, 0.1F, 2.0F);
+  for (int i = 0; i < 60; ++i) p.step();
+  p.move_to(-5000, 0.1F, 0.5F);
+  p.step();
+  REQUIRE(p.velocity_counts_per_tick() > 50.0F);
+  p.stop();
+  std::int32_t furthest = p.setpoint_counts();
+  for (int i = 0; i < 10000 && p.active(); ++i) furthest = std::max(furthest, p.step());
+  CHECK_FALSE(p.active());
+  CHECK(furthest <= 5000);
+  CHECK(p.setpoint_counts() == 5000);
+  // A target outside the limits is clamped into them.
+  p.move_to(9000, 0.1F, 2.0F);
+  CHECK(p.target_counts() == 5000);
 }
