@@ -3,6 +3,30 @@
 #include <cmath>
 
 namespace firmware::control {
+namespace {
+
+// The fastest velocity this tick from which braking at a per tick (after each tick's move) still stops within d
+// counts: braking from v covers v^2/(2a) + v/2 with this tick's move, so v = sqrt(a^2/4 + 2ad) - a/2.
+float stopping_speed(float a, float d) noexcept { return std::sqrt(0.25F * a * a + 2.0F * a * d) - 0.5F * a; }
+
+// A velocity v > 0 for this tick, capped so that the setpoint can still stop before the soft limit `room` counts
+// ahead: at the move's acceleration amax when that suffices, else at the constant deceleration that stops at the
+// limit from the current velocity (a replan to a lower acceleration cannot brake in time: the limit wins).
+float within_limit(float v, float velocity, float amax, float room) noexcept {
+  if (!(room > 0.0F)) return 0.0F;  // at the limit, or outside it: never further out
+  float cap = room;
+  if (amax > 0.0F) {
+    const float vel = velocity > 0.0F ? velocity : 0.0F;
+    // Braking from vel covers vel^2/(2a) - vel/2 after this tick: the least a that fits the room.
+    float a = vel * vel / (2.0F * room + vel);
+    if (a < amax) a = amax;
+    const float s = stopping_speed(a, room);
+    if (s < cap) cap = s;
+  }
+  return v < cap ? v : cap;
+}
+
+}  // namespace
 
 void TrapezoidalProfile::configure(float metres_per_count, float control_rate_hz) noexcept {
   mps_to_cpt_ = 1.0F / (metres_per_count * control_rate_hz);
@@ -82,13 +106,18 @@ std::int32_t TrapezoidalProfile::step() noexcept {
   const float dir = remaining > 0.0F ? 1.0F : (remaining < 0.0F ? -1.0F : 0.0F);
   // The fastest velocity from which the axis can still stop at the target in whole ticks: braking from v in steps of
   // amax covers v^2/(2*amax) + v/2, so v = sqrt(amax^2/4 + 2*amax*d) - amax/2. Capped by the velocity limit.
-  float speed = amax_ > 0.0F ? std::sqrt(0.25F * amax_ * amax_ + 2.0F * amax_ * std::fabs(remaining)) - 0.5F * amax_
-                             : std::fabs(remaining);
+  float speed = amax_ > 0.0F ? stopping_speed(amax_, std::fabs(remaining)) : std::fabs(remaining);
   if (vmax_ > 0.0F && speed > vmax_) speed = vmax_;
   float v = dir * speed;
   if (amax_ > 0.0F) {  // the acceleration limit, also while braking from a replanned move
     if (v > velocity_ + amax_) v = velocity_ + amax_;
     if (v < velocity_ - amax_) v = velocity_ - amax_;
+  }
+  // The setpoint's path, not only the target, stays inside the soft limits.
+  if (v > 0.0F) {
+    v = within_limit(v, velocity_, amax_, static_cast<float>(static_cast<std::int64_t>(max_) - origin_) - offset_);
+  } else if (v < 0.0F) {
+    v = -within_limit(-v, -velocity_, amax_, offset_ - static_cast<float>(static_cast<std::int64_t>(min_) - origin_));
   }
   if (dir == 0.0F || (v * dir > 0.0F && std::fabs(v) >= std::fabs(remaining))) {
     // This tick reaches the target: land on it exactly (the last tick's deceleration is at most 2 * amax).
@@ -97,6 +126,11 @@ std::int32_t TrapezoidalProfile::step() noexcept {
   }
   velocity_ = v;
   offset_ += v;
+  // Float rounding (offsets beyond 2^24) must not carry it past the limit either: rebase on the limit.
+  if ((v > 0.0F && setpoint_counts() > max_) || (v < 0.0F && setpoint_counts() < min_)) {
+    origin_ = v > 0.0F ? max_ : min_;
+    offset_ = 0.0F;
+  }
   return setpoint_counts();
 }
 

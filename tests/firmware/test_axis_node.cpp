@@ -4,6 +4,7 @@
 // frames in closed loop): tests/test_axis_node_closed_loop.cpp.
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <random>
 #include <vector>
 
 #include "fake_bus.hpp"
@@ -243,4 +244,48 @@ TEST_CASE("node: the timeout's hold while decelerating to a soft limit stays ins
     CHECK_FALSE(rig.node.profile().active());
     REQUIRE(furthest <= 10000);
   }
+}
+
+TEST_CASE("node: random replans never carry the setpoint outside the soft limits (property)", "[node]") {
+  // Fuzzing found a MOVE that replans a fast move with a lower acceleration carrying the setpoint past the soft
+  // limit: only the MOVE's target was checked, not the path. Random limits, moves towards them at high speed, then
+  // replans (targets behind, at or near the limits, lower accelerations) at random ticks.
+  std::mt19937 rng(20240611U);
+  auto uniform = [&rng](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  auto pick = [&rng](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
+  int outside = 0;
+  int worst = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Rig rig;
+    const int lo = -pick(0, 20000);
+    const int hi = pick(0, 20000);
+    rig.request(protocol::encode_set_param(Rig::kNode, ParamId::soft_limit_min_counts, ParamValue::of_int(lo)));
+    rig.request(protocol::encode_set_param(Rig::kNode, ParamId::soft_limit_max_counts, ParamValue::of_int(hi)));
+    rig.request(protocol::encode_simple(Rig::kNode, Command::enable));
+    rig.ticks(1);
+    const int moves = pick(2, 5);
+    for (int m = 0; m < moves; ++m) {
+      const int kind = pick(0, 3);
+      int target = 0;
+      if (kind == 0) target = hi - pick(0, 50);
+      if (kind == 1) target = lo + pick(0, 50);
+      if (kind == 2) target = pick(lo, hi);
+      if (kind == 3) target = (m % 2 == 0) ? hi : lo;
+      // The first moves fast (to reach the limits' neighbourhood at speed), the later ones mostly slower to brake.
+      const auto v = static_cast<float>(uniform(0.01, 1.0));
+      const auto a = static_cast<float>(m == 0 ? uniform(1.0, 60.0) : uniform(0.001, m % 2 == 0 ? 60.0 : 2.0));
+      rig.send(protocol::encode_move(Rig::kNode, target, v, a));
+      const int ticks = m + 1 < moves ? pick(1, 200) : 3000;
+      for (int i = 0; i < ticks; ++i) {
+        rig.ticks(1);
+        const std::int32_t s = rig.ax.telemetry().target_counts;
+        if (s > hi || s < lo) {
+          outside++;
+          worst = std::max(worst, s > hi ? s - hi : lo - s);
+        }
+      }
+    }
+  }
+  INFO("setpoints outside the limits " << outside << ", by at most " << worst << " counts");
+  CHECK(outside == 0);
 }

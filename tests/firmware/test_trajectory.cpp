@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
+#include <random>
 
 #include "firmware/control/trajectory.hpp"
 
@@ -179,4 +180,83 @@ TEST_CASE("profile: a stop never ends outside the soft limits", "[trajectory]") 
   // A target outside the limits is clamped into them.
   p.move_to(9000, 0.1F, 2.0F);
   CHECK(p.target_counts() == 5000);
+}
+
+TEST_CASE("profile: random replans never output a setpoint outside the soft limits (property)", "[trajectory]") {
+  // A MOVE that replanned a fast move with a lower acceleration (or to a target behind it) carried the setpoint past
+  // the soft limit: it could not brake in time. Random limits, start positions, fast moves towards the limits,
+  // replans at random ticks with lower accelerations to targets at, near or behind the limits: every setpoint stays
+  // inside, the deceleration exceeds the move's limit only while braking for a limit, and every move still ends on
+  // its target.
+  std::mt19937 rng(7U);
+  auto uniform = [&rng](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  auto pick = [&rng](std::int32_t lo, std::int32_t hi) {
+    return std::uniform_int_distribution<std::int32_t>(lo, hi)(rng);
+  };
+  TrapezoidalProfile p;
+  p.configure(1e-6F, 1000.0F);
+  long outside = 0, steps = 0, over_limit_braking = 0, not_landed = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    const std::int32_t base = trial % 4 == 0 ? pick(-2000000000, 2000000000) : 0;  // far from 0 too
+    const std::int32_t lo = base - pick(0, 30000);
+    const std::int32_t hi = base + pick(0, 30000);
+    p.set_limits(lo, hi);
+    p.reset(pick(lo, hi));
+    const int moves = pick(2, 6);
+    for (int m = 0; m < moves; ++m) {
+      std::int32_t target = 0;
+      switch (pick(0, 4)) {
+        case 0: target = hi; break;
+        case 1: target = lo; break;
+        case 2: target = hi - pick(0, 20); break;
+        case 3: target = lo + pick(0, 20); break;
+        default: target = pick(lo, hi); break;
+      }
+      const auto v = static_cast<float>(m == 0 || pick(0, 3) == 0 ? uniform(0.2, 5.0) : uniform(0.001, 1.0));
+      const auto a = static_cast<float>(m == 0 ? uniform(5.0, 200.0) : uniform(0.001, 20.0));
+      const float a_cpt2 = pick(0, 9) == 0 ? 0.0F : a;  // 1 um, 1 kHz: m/s^2 = counts/tick^2; 0 = unlimited
+      p.move_to(target, v, a_cpt2);
+      const int ticks = m + 1 < moves ? pick(1, 300) : 2000000;
+      std::int32_t prev = p.setpoint_counts();
+      float prev_v = p.velocity_counts_per_tick();
+      for (int i = 0; i < ticks && p.active(); ++i) {
+        const std::int32_t s = p.step();
+        steps++;
+        if (s < lo || s > hi) outside++;
+        const float vel = p.velocity_counts_per_tick();
+        // Braking beyond the move's limit (the landing tick and count rounding aside) only next to a limit.
+        if (p.active() && a_cpt2 > 0.0F && std::fabs(vel - prev_v) > a_cpt2 * 1.001F + 1e-3F) {
+          const bool towards_hi = prev_v > 0.0F;
+          const double room = towards_hi ? static_cast<double>(hi) - prev : static_cast<double>(prev) - lo;
+          const double need = static_cast<double>(prev_v) * prev_v / (2.0 * a_cpt2);
+          if (room > need + std::fabs(prev_v) + 2.0) over_limit_braking++;
+        }
+        prev = s;
+        prev_v = vel;
+      }
+      if (m + 1 == moves && (p.active() || p.setpoint_counts() != target)) not_landed++;
+    }
+  }
+  INFO(steps << " steps: " << outside << " setpoints outside, " << over_limit_braking
+             << " over-limit braking away from the limits, " << not_landed << " moves not ended on their target");
+  CHECK(steps > 1000000);
+  CHECK(outside == 0);
+  CHECK(over_limit_braking == 0);
+  CHECK(not_landed == 0);
+}
+
+TEST_CASE("profile: a setpoint outside the soft limits only moves back towards them", "[trajectory]") {
+  TrapezoidalProfile p;
+  p.configure(1e-6F, 1000.0F);
+  p.set_limits(0, 1000);
+  p.reset(5000);  // e.g. enabled outside the limits
+  p.move_to(9000, 0.1F, 2.0F);
+  CHECK(p.target_counts() == 1000);
+  std::int32_t prev = p.setpoint_counts();
+  while (p.active()) {
+    const std::int32_t s = p.step();
+    REQUIRE(s <= prev);
+    prev = s;
+  }
+  CHECK(prev == 1000);
 }

@@ -4,7 +4,8 @@
 // (the paper's setpoint), velocity only is a constant-velocity ramp, acceleration only a triangular profile.
 // Float arithmetic on the remaining distance from a per-move origin, so it keeps count accuracy for moves of up to
 // 2^24 counts (16.7 m at 1 um per count) and lands exactly on the target count.
-// The soft limits (set_limits) bound the setpoint itself, not only the targets: see step().
+// The soft limits (set_limits) bound the setpoint itself, not only the targets: where the move's acceleration
+// cannot brake in time (a replan), step() brakes harder, at the least constant deceleration that stops at the limit.
 #pragma once
 
 #include <cstdint>
