@@ -151,3 +151,33 @@ TEST_CASE("protocol: the parameter table is consistent", "[protocol]") {
   c.node.soft_limit_max_counts = 9;
   CHECK_FALSE(node_settings_valid(c.node));
 }
+
+TEST_CASE("protocol: MOTION encodes every non-finite value as the lowest value", "[protocol]") {
+  // Fuzzing found +inf encoded as +32767 (a saturated, plausible-looking reading); docs/protocol.md says a
+  // non-finite value reads as the lowest value. Each field, each non-finite value; the raw int16 is checked.
+  const float inf = std::numeric_limits<float>::infinity();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  auto field = [](const hal::CanFrame& f, std::size_t at) {
+    return static_cast<std::int16_t>(static_cast<std::uint16_t>(f.data[at] | (f.data[at + 1] << 8)));
+  };
+  for (const float bad : {inf, -inf, nan, -nan}) {
+    INFO("value " << bad);
+    const hal::CanFrame v = encode_motion(3, {bad, 1.0F, -1.0F, 7});
+    CHECK(field(v, 0) == -32768);
+    CHECK(field(v, 2) == 100);
+    CHECK(field(v, 4) == -100);
+    const hal::CanFrame u = encode_motion(3, {0.5F, bad, 1.0F, 7});
+    CHECK(field(u, 0) == 5000);
+    CHECK(field(u, 2) == -32768);
+    CHECK(field(u, 4) == 100);
+    const hal::CanFrame uc = encode_motion(3, {0.5F, 1.0F, bad, 7});
+    CHECK(field(uc, 2) == 100);
+    CHECK(field(uc, 4) == -32768);
+    CHECK(decode_reply(uc).motion.u_c == Approx(-327.68F));
+  }
+  // Finite values saturate with their sign, however large (even where value / unit overflows the float).
+  const hal::CanFrame big = encode_motion(3, {std::numeric_limits<float>::max(), 1e30F, -1e30F, 0});
+  CHECK(field(big, 0) == 32767);
+  CHECK(field(big, 2) == 32767);
+  CHECK(field(big, 4) == -32768);
+}

@@ -22,10 +22,13 @@ void put_u32(hal::CanFrame& f, std::size_t at, std::uint32_t v) noexcept {
   for (std::size_t i = 0; i < 4; ++i) f.data[at + i] = static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFU);
 }
 
-// Round to the field's unit and saturate to its range: telemetry never wraps.
+// Round to the field's unit and saturate to its range: telemetry never wraps. A non-finite value (NaN, +inf or
+// -inf) reads as the lowest value, never as a plausible one: checked on the value itself, since a huge finite one
+// may overflow value / unit to inf and must saturate with its sign.
 std::int16_t to_i16(float value, float unit) noexcept {
+  if (!std::isfinite(value)) return -32768;
   const float q = std::nearbyint(value / unit);
-  if (!(q >= -32768.0F)) return q > 0.0F ? 32767 : -32768;  // NaN reads as the lowest value
+  if (q < -32768.0F) return -32768;
   if (q > 32767.0F) return 32767;
   return static_cast<std::int16_t>(q);
 }
