@@ -2,6 +2,9 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -196,4 +199,53 @@ TEST_CASE("axisctl explains ERROR replies", "[axisctl]") {
   r.error = protocol::ErrorCode::in_fault;
   r.error_command = static_cast<std::uint8_t>(protocol::Command::enable);
   CHECK(error_text(r) == "in_fault");
+}
+
+TEST_CASE("axisctl parses every float parameter value it prints bit for bit", "[axisctl]") {
+  // Fuzzing found FLT_MAX printed as 3.40282347e+38 and then refused as "does not fit a float": the parser compared
+  // the double with FLT_MAX before rounding it to a float. parse(print(x)) == x for every finite float.
+  const auto* kp = protocol::find_param("kp");
+  REQUIRE(kp != nullptr);
+  using L = std::numeric_limits<float>;
+  std::vector<float> values = {L::max(),
+                               -L::max(),
+                               L::denorm_min(),
+                               -L::denorm_min(),
+                               0.0F,
+                               -0.0F,
+                               L::min(),
+                               -L::min(),
+                               std::nextafter(L::min(), 0.0F),
+                               std::nextafter(L::max(), 0.0F),
+                               1.0F,
+                               -1.0F,
+                               0.1F,
+                               L::epsilon(),
+                               std::nextafter(0.0F, 1.0F) * 3.0F};
+  std::mt19937 rng(4242U);
+  while (values.size() < 5000) {
+    const protocol::ParamValue v{static_cast<std::uint32_t>(rng())};
+    if (std::isfinite(v.as_float())) values.push_back(v.as_float());
+  }
+  int failed = 0;
+  for (const float x : values) {
+    const protocol::ParamValue v = protocol::ParamValue::of_float(x);
+    const std::string text = format_param_value(*kp, v);
+    std::uint32_t back = ~v.bits;
+    try {
+      back = parse_param_value(*kp, text).bits;
+    } catch (const UsageError&) {
+    }
+    if (back != v.bits) {
+      failed++;
+      UNSCOPED_INFO(text << " (bits 0x" << std::hex << v.bits << std::dec << ") does not parse back");
+    }
+    // The JSON form prints the same digits.
+    if (json_number(static_cast<double>(x)) != text) failed++;
+  }
+  CHECK(failed == 0);
+  // Beyond the float range still refused: the next decimal after FLT_MAX's rounding interval, and 1e39.
+  CHECK_THROWS_AS(parse_param_value(*kp, "3.4028236e38"), UsageError);
+  CHECK_THROWS_AS(parse_param_value(*kp, "-1e39"), UsageError);
+  CHECK(parse_param_value(*kp, "3.4028235e38").as_float() == L::max());  // inside its rounding interval
 }

@@ -78,9 +78,13 @@ ParamValue parse_param_value(const ParamInfo& info, const std::string& text) {
   const std::string what = std::string("value of ") + info.name;
   if (info.type == ParamType::f32) {
     const double v = parse_number(text, what);
-    if (std::fabs(v) > static_cast<double>(std::numeric_limits<float>::max())) {
-      throw UsageError(what + " does not fit a float");
-    }
+    // Judged after rounding to float, not before: FLT_MAX printed with 9 digits (3.40282347e+38) is above FLT_MAX as
+    // a double but rounds to it. Everything below FLT_MAX + half its ulp (2^103) does; from there on it is inf.
+    constexpr double kFloatMax = static_cast<double>(std::numeric_limits<float>::max());
+    constexpr double kRoundsToInf = kFloatMax + 0x1p103;
+    if (std::fabs(v) >= kRoundsToInf) throw UsageError(what + " does not fit a float");
+    if (std::fabs(v) > kFloatMax)
+      return ParamValue::of_float(v > 0.0 ? std::numeric_limits<float>::max() : -std::numeric_limits<float>::max());
     return ParamValue::of_float(static_cast<float>(v));
   }
   int named = -1;
