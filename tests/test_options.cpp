@@ -1,9 +1,12 @@
 // axis-sim's parameter names: flags, parameter files, and their errors.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 
 #include "options.hpp"
+#include "scenario.hpp"
 
 using namespace axis_sim;
 
@@ -65,4 +68,57 @@ TEST_CASE("options: bad names and values are refused with a clear message", "[op
   c.plant.max_step_s = 0.01;  // longer than a control period
   CHECK(check(c).find("sim-step") != std::string::npos);
   CHECK(check(SimConfig{}).empty());
+}
+
+TEST_CASE("options: a dumped parameter file reproduces the run bit for bit", "[options]") {
+  // Fuzzing found the dump keeping 10 significant digits: a file dumped from a run did not reproduce it. Values
+  // that 10 digits cannot carry (one ulp off a round number, thirds), dumped, loaded, compared bit for bit, and run.
+  SimConfig c;
+  c.plant.J_kg = std::nextafter(2.0, 3.0);
+  c.plant.B_Nspm = 1.0 / 3.0;
+  c.plant.friction.fs_pos_N = std::nextafter(c.plant.friction.fs_pos_N, 100.0);
+  c.plant.friction.fc_neg_N = c.plant.friction.fc_neg_N * (1.0 + 3e-12);
+  c.kp = 28250.000000123;
+  c.fo_pos = 19.5 + 1e-11;
+  c.step_m = 1e-3 / 3.0;
+  c.duration_s = 1.0;
+  const std::string path = "/tmp/axis_sim_test_roundtrip.txt";
+  {
+    std::ofstream f(path);
+    f << dump_parameters(c);
+  }
+  Options o;
+  REQUIRE(parse({"--params", path}, o) == "");
+  std::remove(path.c_str());
+  CHECK(dump_parameters(o.cfg) == dump_parameters(c));
+  auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  const SimConfig& l = o.cfg;
+  const auto& fa = c.plant.friction;
+  const auto& fb = l.plant.friction;
+  CHECK(same(l.plant.J_kg, c.plant.J_kg));
+  CHECK(same(l.plant.B_Nspm, c.plant.B_Nspm));
+  CHECK(same(l.plant.Kt, c.plant.Kt));
+  CHECK(same(fb.fs_pos_N, fa.fs_pos_N));
+  CHECK(same(fb.fs_neg_N, fa.fs_neg_N));
+  CHECK(same(fb.fc_pos_N, fa.fc_pos_N));
+  CHECK(same(fb.fc_neg_N, fa.fc_neg_N));
+  CHECK(same(fb.stribeck_velocity_mps, fa.stribeck_velocity_mps));
+  CHECK(same(l.kp, c.kp));
+  CHECK(same(l.kd, c.kd));
+  CHECK(same(l.fo_pos, c.fo_pos));
+  CHECK(same(l.fo_neg, c.fo_neg));
+  CHECK(same(l.step_m, c.step_m));
+  CHECK(same(l.duration_s, c.duration_s));
+  CHECK(same(l.encoder_resolution_m, c.encoder_resolution_m));
+  CHECK(same(l.breakaway_ramp_Nps, c.breakaway_ramp_Nps));
+  // The run from the file equals the original run exactly.
+  const Metrics a = run_case(c);
+  const Metrics b = run_case(l);
+  CHECK(same(a.overshoot_m, b.overshoot_m));
+  CHECK(same(a.final_error_m, b.final_error_m));
+  CHECK(same(a.peak_to_peak_m, b.peak_to_peak_m));
+  CHECK(a.velocity_reversals == b.velocity_reversals);
+  CHECK(a.limit_cycle == b.limit_cycle);
+  CHECK(a.settling_time_2pct_s == b.settling_time_2pct_s);
+  CHECK(a.settling_time_1count_s == b.settling_time_1count_s);
 }

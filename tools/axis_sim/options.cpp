@@ -17,11 +17,12 @@ struct Param {
   std::function<std::string(const SimConfig&)> get;
 };
 
+// The shortest text that reads back as the same double (std::to_chars): a dumped file reproduces the run bit for
+// bit, and round values stay readable ("0.1", "28250"). 10 significant digits lost the rest.
 std::string fmt(double x) {
-  std::ostringstream s;
-  s.precision(10);
-  s << x;
-  return s.str();
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
 }
 
 bool parse_double(const std::string& s, double& out) {

@@ -24,7 +24,8 @@ std::string parse_options(int argc, char** argv, int first, Options& out);
 std::string set_parameter(SimConfig& cfg, const std::string& name, const std::string& value);
 // The parameter reference for --help: name, unit, default and meaning, one per line.
 std::string parameter_help();
-// Every parameter with its current value, as a parameter file (for reproducing a run).
+// Every parameter with its current value, as a parameter file that reproduces the run exactly (each number in the
+// shortest form that reads back as the same double).
 std::string dump_parameters(const SimConfig& cfg);
 
 }  // namespace axis_sim
