@@ -261,9 +261,12 @@ void BasicAxis<N>::tick() noexcept {
   // Encoder glitch: a jump between two consecutive samples that no motion of the plant makes in one tick. Checked
   // where the axis acts on the position (enabled, identifying); while disabled or enabling a jump (a drive that
   // re-homes or reports its absolute position after boot) only re-bases the estimate.
-  const std::int64_t jump = static_cast<std::int64_t>(fb.position_counts) - last_position_counts_;
-  const std::int32_t max_jump = fault_ticks_.max_counts_per_tick;
-  const bool glitch = have_last_position_ && max_jump > 0 && (jump > max_jump || jump < -max_jump);
+  // In 32 bits (the tick's budget): the difference modulo 2^32 is the true one for any jump below 2^31 counts, and
+  // |jump| > max reads as (jump + max) mod 2^32 > 2 max, with max <= 1e9 (validated).
+  const auto max_jump = static_cast<std::uint32_t>(fault_ticks_.max_counts_per_tick);
+  const std::uint32_t jump_plus_max =
+      static_cast<std::uint32_t>(fb.position_counts) - static_cast<std::uint32_t>(last_position_counts_) + max_jump;
+  const bool glitch = have_last_position_ && max_jump > 0 && jump_plus_max > 2U * max_jump;
   last_position_counts_ = fb.position_counts;
   have_last_position_ = true;
   if (glitch && (state_ == AxisState::enabled || state_ == AxisState::identifying)) {
@@ -326,7 +329,9 @@ void BasicAxis<N>::tick() noexcept {
 
   // Following error (as a drive's 0x6065/0x6066): before the law, so that the tick that trips commands 0.
   const std::int32_t fe_limit = fault_ticks_.following_error_limit_counts;
-  const bool over = fe_limit > 0 && (e64 > fe_limit || e64 < -static_cast<std::int64_t>(fe_limit));
+  const auto fe_limit_u = static_cast<std::uint32_t>(fe_limit);  // <= 1e9 (validated): the same trick as above
+  const bool over =
+      fe_limit > 0 && static_cast<std::uint32_t>(static_cast<std::int32_t>(e64)) + fe_limit_u > 2U * fe_limit_u;
   if (following_error_.update(over, fault_ticks_.following_error_ticks)) {
     enter_fault(Fault::following_error);
     telemetry_.law = {};
