@@ -12,6 +12,8 @@ if(AXIS_IMAGE AND NOT AXIS_IMAGE MATCHES "^(can|emu)$")
 endif()
 # QEMU's -icount shift for the emulator image and its test: one instruction = 2^shift ns of virtual time. The image
 # converts SysTick counts to instructions with it, so the run must use the same value (docs/performance.md).
+# AXIS_FUZZ: the libFuzzer targets of tests/fuzz (clang only; the fuzz preset) and only the libraries they link.
+option(AXIS_FUZZ "Build the libFuzzer targets (tests/fuzz) and only what they link" OFF)
 set(AXIS_EMU_ICOUNT_SHIFT 2 CACHE STRING "QEMU -icount shift the emulator image is measured with")
 
 set(CMAKE_CXX_STANDARD 20)
@@ -34,6 +36,19 @@ if(AXIS_IMAGE)
   return()
 endif()
 if(AXIS_FIRMWARE_ONLY)
+  return()
+endif()
+
+if(AXIS_FUZZ)
+  # A minimal tree, so that the CI smoke builds in a minute: the simulator, the SocketCAN parser and the tools'
+  # libraries, each instrumented (the preset's flags); their programs are left out (EXCLUDE_FROM_ALL).
+  set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  add_subdirectory(sim_hal)
+  add_subdirectory(hal/socketcan)
+  add_subdirectory(tools/common EXCLUDE_FROM_ALL)
+  add_subdirectory(tools/axis_sim EXCLUDE_FROM_ALL)
+  add_subdirectory(tools/axis_ctl EXCLUDE_FROM_ALL)
+  add_subdirectory(tests/fuzz)
   return()
 endif()
 

@@ -1024,3 +1024,22 @@ TEST_CASE("drive node: over the CAN path the trajectory is the in-process one wi
   CHECK(worst <= 1);
   CHECK(std::abs(can.back() - kTarget) <= 2);
 }
+
+// Found by tests/fuzz/fuzz_drive_node: TPDOs held by an injected delay were sent at the next SYNC after NMT stop (or
+// enter pre-operational), although a node sends PDOs only while operational.
+TEST_CASE("cia402 drive node: TPDOs held by a delay are dropped when the node leaves operational", "[cia402][fuzz]") {
+  for (const co::NmtCommand leave : {co::NmtCommand::stop, co::NmtCommand::enter_pre_operational}) {
+    Rig rig;
+    rig.nmt(co::NmtCommand::start);
+    rig.node.set_tpdo_delay_syncs(1);
+    rig.sync();  // the default TPDO2 (every SYNC) is held for one SYNC
+    CHECK(rig.node.counters().tpdo_delayed >= 1);
+    rig.nmt(leave);
+    rig.take();
+    const std::uint32_t sent = rig.node.counters().tx_tpdo;
+    rig.sync();
+    rig.sync();
+    CHECK(rig.node.counters().tx_tpdo == sent);
+    CHECK(rig.take_id(co::tpdo_id(2, kNode)).empty());
+  }
+}

@@ -66,3 +66,16 @@ TEST_CASE("options: bad names and values are refused with a clear message", "[op
   CHECK(check(c).find("sim-step") != std::string::npos);
   CHECK(check(SimConfig{}).empty());
 }
+
+// The same hole as Axis::prepare's (tests/fuzz/fuzz_params): check() validated the delay after to_axis_params had
+// raised it to drive-delay-ticks, so a negative --delay-ticks was taken as 0.
+TEST_CASE("options: a delay-ticks outside [0, 8] is refused by check", "[options][fuzz]") {
+  for (const char* v : {"-1", "9", "-2147483648"}) {
+    Options o;
+    REQUIRE(parse({"--delay-ticks", v}, o) == "");
+    CHECK(check(o.cfg).find("delay-ticks must be in [0, 8]") != std::string::npos);
+  }
+  Options o;
+  REQUIRE(parse({"--delay-ticks", "1"}, o) == "");
+  CHECK(check(o.cfg).find("delay-ticks") == std::string::npos);
+}

@@ -81,7 +81,9 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   // The certificate must hold for the delay the backend really adds (docs/cia402.md): never for less.
   AxisParams p = requested;
   const int backend_delay = drive_.transport_delay_ticks();
-  if (p.stability.delay_ticks < backend_delay) p.stability.delay_ticks = backend_delay;
+  // Only a delay in range is raised: a negative one raised to the backend's would be accepted here while validate()
+  // refuses it (found by tests/fuzz/fuzz_params).
+  if (p.stability.delay_ticks >= 0 && p.stability.delay_ticks < backend_delay) p.stability.delay_ticks = backend_delay;
   const ParamError e = validate(p);
   if (e != ParamError::ok) return e;
   if (!fits_number_type<N>(p)) return ParamError::fixed_range;

@@ -260,6 +260,10 @@ void AxisNode::apply_node_settings() noexcept {
     profile_.move_to(t < n.soft_limit_min_counts ? n.soft_limit_min_counts : n.soft_limit_max_counts,
                      n.profile_velocity_mps, n.profile_acceleration_mps2);
   }
+  // So does a MOVE deferred to the first enabled tick: it is not in the profile yet, and ENABLE, MOVE and a narrower
+  // limit in one tick's queue otherwise started a move outside the limits (found by tests/fuzz/fuzz_node).
+  if (deferred_move_ && deferred_target_ < n.soft_limit_min_counts) deferred_target_ = n.soft_limit_min_counts;
+  if (deferred_move_ && deferred_target_ > n.soft_limit_max_counts) deferred_target_ = n.soft_limit_max_counts;
 }
 
 void AxisNode::carry_out(const TickCommand& c) noexcept {

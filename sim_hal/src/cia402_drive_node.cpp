@@ -201,8 +201,12 @@ void Cia402DriveNode::handle_nmt(co::NmtCommand c) noexcept {
       boot();
       return;
   }
-  // Leaving operational: the RPDOs stop, so a torque received by them is not kept.
-  if (was_operational) target_torque_ = 0;
+  // Leaving operational: the RPDOs stop, so a torque received by them is not kept; and the PDOs stop, so TPDOs held
+  // by an injected delay are dropped (a stopped node sent them at its next SYNC: found by tests/fuzz/fuzz_drive_node).
+  if (was_operational) {
+    target_torque_ = 0;
+    delayed_count_ = 0;
+  }
 }
 
 // ---- Frames -----------------------------------------------------------------------------------------------------

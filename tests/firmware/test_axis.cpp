@@ -137,3 +137,22 @@ TEST_CASE("parameters: bad values are refused with a named reason and change not
   CHECK(a.set_target_m(1e9F) == ParamError::target);
   CHECK(a.set_target_m(1e-3F) == ParamError::ok);
 }
+
+// Found by tests/fuzz/fuzz_params: prepare() raised a negative delay_ticks to the drive's delay and accepted a set
+// that validate() refuses (a delay outside [0, 8]).
+TEST_CASE("axis: prepare refuses a negative certificate delay as validate does", "[axis][fuzz]") {
+  FakeDrive d;
+  Axis a(d);
+  for (const int delay : {-1, -1728118784, StabilitySettings::kMaxDelayTicks + 1}) {
+    AxisParams p;
+    p.stability.delay_ticks = delay;
+    REQUIRE(validate(p) == ParamError::stability_settings);
+    Axis::Prepared out;
+    CHECK(a.prepare(p, out) == ParamError::stability_settings);
+    CHECK(a.configure(p) == ParamError::stability_settings);
+  }
+  AxisParams ok;
+  ok.stability.delay_ticks = 0;
+  Axis::Prepared out;
+  CHECK(a.prepare(ok, out) == ParamError::ok);
+}

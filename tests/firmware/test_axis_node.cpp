@@ -220,3 +220,29 @@ TEST_CASE("node: the setpoint timeout counts only while enabled, and its disable
     CHECK(rig.drive.command() == 0.0);
   }
 }
+
+// Found by tests/fuzz/fuzz_node: ENABLE, MOVE and a narrower soft limit handled before one tick. The tick defers the
+// MOVE to the first enabled tick, after it has applied the new limit; the deferred target was not clamped, so the
+// profile started towards a target outside the soft limits.
+TEST_CASE("node: a soft limit narrowed in the tick that defers a move clamps the move", "[node][fuzz]") {
+  Rig rig;
+  rig.ticks(1);
+  rig.replies(true);
+  rig.send(protocol::encode_simple(Rig::kNode, Command::enable));
+  rig.send(protocol::encode_move(Rig::kNode, 0, 0.0F, 0.0F));
+  rig.send(protocol::encode_set_param(Rig::kNode, ParamId::soft_limit_min_counts, ParamValue::of_int(2725)));
+  rig.node.poll(64);
+  const auto r = rig.replies();
+  REQUIRE(r.size() == 3);
+  CHECK(r[2].kind == Reply::Kind::param_value);
+  rig.node.tick();
+  REQUIRE(rig.ax.state() == axis::AxisState::enabled);
+  REQUIRE(rig.node.profile().active());
+  CHECK(rig.node.profile().target_counts() == 2725);
+  for (int i = 0; i < 3000; ++i) {
+    rig.node.tick();
+    rig.drive.advance(1e-3);
+    CHECK(rig.node.profile().target_counts() >= 2725);
+  }
+  CHECK(rig.ax.telemetry().target_counts == 2725);
+}

@@ -187,6 +187,12 @@ std::string trim(const std::string& s) {
 std::string read_param_file(const std::string& path, Options& o) {
   std::ifstream in(path);
   if (!in) return "cannot open parameter file '" + path + "'";
+  return read_parameters(in, path, o);
+}
+
+}  // namespace
+
+std::string read_parameters(std::istream& in, const std::string& path, Options& o) {
   std::string line;
   int n = 0;
   while (std::getline(in, line)) {
@@ -206,8 +212,6 @@ std::string read_param_file(const std::string& path, Options& o) {
   }
   return {};
 }
-
-}  // namespace
 
 std::string set_parameter(SimConfig& cfg, const std::string& name, const std::string& value) {
   const Param* p = find(name);

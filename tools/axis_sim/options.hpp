@@ -3,6 +3,7 @@
 // defaults.
 #pragma once
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,9 @@ struct Options {
 
 // Parses argv after the subcommand. Returns an empty string on success, else the error to print.
 std::string parse_options(int argc, char** argv, int first, Options& out);
+// Reads a parameter file's text (name = value per line, # comments) into out; `path` names it in the messages.
+// Returns an error message or empty. (A function of its own so that tests/fuzz reads text without a file.)
+std::string read_parameters(std::istream& in, const std::string& path, Options& out);
 // Applies one "name = value" pair; returns an error message or empty.
 std::string set_parameter(SimConfig& cfg, const std::string& name, const std::string& value);
 // The parameter reference for --help: name, unit, default and meaning, one per line.

@@ -34,6 +34,11 @@ std::string check(const SimConfig& c) {
   if (c.drive_delay_ticks < 0 || c.drive_delay_ticks > sim_hal::SimDriveParams::kMaxDelayTicks) {
     return "drive-delay-ticks must be in [0, " + std::to_string(sim_hal::SimDriveParams::kMaxDelayTicks) + "] ticks";
   }
+  // Checked here: to_axis_params raises the delay to drive-delay-ticks, which would hide a negative one.
+  if (c.delay_ticks < 0 || c.delay_ticks > firmware::axis::StabilitySettings::kMaxDelayTicks) {
+    return "delay-ticks must be in [0, " + std::to_string(firmware::axis::StabilitySettings::kMaxDelayTicks) +
+           "] ticks";
+  }
   if (!finite_in(c.control_rate_hz, 10.0, 1e6)) return "control-rate must be in [10, 1e6] Hz";
   if (!finite_in(p.max_step_s, 1e-9, 1e-3)) return "sim-step must be in [1e-9, 1e-3] s";
   if (c.compensator != "none" && c.compensator != "exact" && c.compensator != "conventional" &&

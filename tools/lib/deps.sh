@@ -23,6 +23,9 @@ BUILD_PACKAGES=(g++ make cmake catch2 libeigen3-dev python3 python3-matplotlib)
 # the emulator image (tests/emu), valgrind (callgrind benchmark), clang-format.
 TEST_PACKAGES=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev libstdc++-arm-none-eabi-newlib
   qemu-system-arm valgrind clang-format libbenchmark-dev)
+# The fuzz build (tools/fuzz, the fuzz preset): clang 14 and its runtimes (libclang-rt-14-dev has libFuzzer,
+# libclang_rt.fuzzer-x86_64.a, and the sanitizers' runtimes).
+FUZZ_PACKAGES=(clang-14 libclang-rt-14-dev)
 # The vcan tests on a host that has vcan0: can-utils (candump, cansend), python-can for Debian's /usr/bin/python3, ip.
 VCAN_TEST_PACKAGES=(can-utils python3-can iproute2)
 # tools/vcan-vm (a qemu VM with vcan0, for kernels without CAN) on top: qemu, the initramfs' busybox and cpio, flock.
