@@ -1043,3 +1043,19 @@ TEST_CASE("cia402 drive node: TPDOs held by a delay are dropped when the node le
     CHECK(rig.take_id(co::tpdo_id(2, kNode)).empty());
   }
 }
+
+// Found by tests/fuzz/fuzz_drive_node: a PDO could be given one of CiA 301's restricted CAN-IDs (here the node's own
+// SDO response id, 0x580 + n), and its TPDOs then went out as malformed "SDO responses".
+TEST_CASE("cia402 drive node: a PDO refuses a restricted COB-ID", "[cia402][fuzz]") {
+  Rig rig;
+  const std::uint16_t tpdo1 = co::kTpdoCommunication;
+  REQUIRE(rig.write_code(tpdo1, 1, co::kCobIdInvalid | co::tpdo_id(1, kNode), 4) == 0);
+  for (const std::uint32_t id : {0x000U, 0x07FU, 0x101U, co::sdo_response_id(kNode), co::sdo_request_id(kNode), 0x6E0U,
+                                 co::heartbeat_id(kNode), 0x7E5U}) {
+    CHECK(rig.write_code(tpdo1, 1, id, 4) == co::abort_code::kValueRange);
+    CHECK(rig.write_code(co::kRpdoCommunication, 1, co::kCobIdInvalid | id, 4) == 0);  // disabled: any id
+  }
+  CHECK(rig.write_code(tpdo1, 1, co::tpdo_id(1, kNode), 4) == 0);  // the predefined ones stay fine
+  CHECK(rig.write_code(tpdo1, 1, co::kCobIdInvalid | co::tpdo_id(1, kNode), 4) == 0);
+  CHECK(rig.write_code(tpdo1, 1, 0x1C0U, 4) == 0);
+}

@@ -47,6 +47,13 @@ constexpr std::uint32_t kCobIdExtended = 1U << 29;
 constexpr std::uint32_t kCobIdNoRtr = 1U << 30;
 constexpr double kQuickStopSubstepS = 20e-6;
 
+// CiA 301's restricted CAN-IDs (NMT, TIME's range, SDO, NMT error control, LSS...): no PDO may use one. A TPDO on
+// 0x580 + n was accepted and then answered SDO requests' id with PDO data (found by tests/fuzz/fuzz_drive_node).
+constexpr bool restricted_cob_id(std::uint32_t id) noexcept {
+  return id <= 0x07FU || (id >= 0x101U && id <= 0x180U) || (id >= 0x581U && id <= 0x5FFU) ||
+         (id >= 0x601U && id <= 0x67FU) || (id >= 0x6E0U && id <= 0x6FFU) || id >= 0x701U;
+}
+
 constexpr std::uint32_t size_mask(std::uint8_t size) noexcept {
   return size >= 4 ? 0xFFFFFFFFU : (1U << (8U * size)) - 1U;
 }
@@ -743,7 +750,7 @@ std::uint32_t Cia402DriveNode::write_pdo_parameter(std::uint16_t index, std::uin
       case 1: {
         if ((value & kCobIdExtended) != 0) return ab::kValueRange;  // 29-bit identifiers: not supported
         const bool enable = valid_pdo(value);
-        if (enable && ((value & kCobIdMask) == 0)) return ab::kValueRange;
+        if (enable && restricted_cob_id(value & kCobIdMask)) return ab::kValueRange;
         // CiA 301: the identifier of a valid PDO may not change (disable it first).
         if (enable && valid_pdo(p.cob_id) && (value & kCobIdMask) != (p.cob_id & kCobIdMask)) return ab::kValueRange;
         const std::uint32_t keep = co::kCobIdInvalid | kCobIdNoRtr | kCobIdMask;
