@@ -122,3 +122,16 @@ TEST_CASE("options: a dumped parameter file reproduces the run bit for bit", "[o
   CHECK(a.settling_time_2pct_s == b.settling_time_2pct_s);
   CHECK(a.settling_time_1count_s == b.settling_time_1count_s);
 }
+
+// The same hole as Axis::prepare's (tests/fuzz/fuzz_params): check() validated the delay after to_axis_params had
+// raised it to drive-delay-ticks, so a negative --delay-ticks was taken as 0.
+TEST_CASE("options: a delay-ticks outside [0, 8] is refused by check", "[options][fuzz]") {
+  for (const char* v : {"-1", "9", "-2147483648"}) {
+    Options o;
+    REQUIRE(parse({"--delay-ticks", v}, o) == "");
+    CHECK(check(o.cfg).find("delay-ticks must be in [0, 8]") != std::string::npos);
+  }
+  Options o;
+  REQUIRE(parse({"--delay-ticks", "1"}, o) == "");
+  CHECK(check(o.cfg).find("delay-ticks") == std::string::npos);
+}
