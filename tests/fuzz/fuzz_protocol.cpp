@@ -102,14 +102,14 @@ void check_reply(const hal::CanFrame& f) {
 }
 
 // A telemetry field after encode and decode: finite, inside the field's range, and the nearest unit to a value that
-// fits (a NaN reads as the lowest value, as documented in protocol.cpp).
+// fits; every non-finite value (NaN, +inf, -inf) reads as the lowest value, as docs/protocol.md says.
 void check_saturated(float sent, float got, float unit) {
   FUZZ_CHECK(std::isfinite(got));
   FUZZ_CHECK(got <= 32767.0F * unit * 1.0001F && got >= -32768.0F * unit * 1.0001F);
   if (std::isfinite(sent) && std::fabs(sent) < 32000.0F * unit) {
     FUZZ_CHECK(std::fabs(got - sent) <= 0.5F * unit * 1.001F + std::fabs(sent) * 1e-6F);
   }
-  if (std::isinf(sent)) FUZZ_CHECK(sent > 0.0F ? got > 0.0F : got < 0.0F);
+  if (!std::isfinite(sent)) FUZZ_CHECK(got <= -32767.5F * unit);
 }
 
 void encoders(fuzz::Reader& in) {
