@@ -286,7 +286,7 @@ void Cia402DriveNode::advance_time(std::uint64_t us) noexcept {
   now_us_ += us;
   // SYNC watch (0x1006 set): more than two periods without a SYNC while applying torque is a lost master. The
   // drive's own fault reaction takes the torque off (EMCY 0x8100, communication), as a real drive's would.
-  if (sync_period_us_ > 0 && state_ == ds::State::operation_enabled &&
+  if (config_.watch_sync && sync_period_us_ > 0 && state_ == ds::State::operation_enabled &&
       now_us_ - sync_watch_us_ > 2ULL * sync_period_us_) {
     enter_fault(kSyncLostErrorCode);
   }

@@ -381,6 +381,7 @@ sim_hal::Cia402DriveConfig to_config(const Options& o) {
   c.node_id = static_cast<std::uint8_t>(o.node);
   c.period_us = o.period_us;
   c.time_base = o.lockstep ? sim_hal::TimeBase::sync_count : sim_hal::TimeBase::caller;
+  c.watch_sync = !o.lockstep;  // lock-step: the host pauses SYNCs at will, no lost master
   c.plant = o.sim.plant;
   c.plant.Kt = 1.0;  // the drive applies a force: the command is in N
   c.metres_per_count = o.sim.encoder_resolution_m;

@@ -58,6 +58,10 @@ struct Cia402DriveConfig {
   std::uint8_t node_id = 1;  // 1..127
   std::uint32_t period_us = 1000;
   TimeBase time_base = TimeBase::sync_count;
+  // The SYNC watch (0x1006 set by the master: more than two periods without a SYNC in operation enabled faults the
+  // drive, 0x8100). Off where the caller's time is not the bus's: sim-drive's lock-step mode, whose host pauses the
+  // SYNCs at will (elapse_us() then carries wall time between them).
+  bool watch_sync = true;
   std::uint32_t max_sync_gap_periods = 4;  // TimeBase::caller: the plant's step per SYNC is clamped to this
   PlantParams plant{};
   double metres_per_count = 1e-6;  // 0x6064 = round(x / metres_per_count); 0x606C = round(v / metres_per_count)
