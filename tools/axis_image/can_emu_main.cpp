@@ -67,7 +67,6 @@ void on_tick() {
   barrier();
   const std::uint32_t entry = stm::systick_last_sample().entry;  // this run's: the handler samples it first
   axis_image::CanLoop::TickSplit split;
-  const std::uint32_t t0 = val();
   g_loop->tick(val, &split);
   const std::uint32_t t1 = val();
   g_loop->drive();  // another device: not the controller's cost
@@ -79,7 +78,6 @@ void on_tick() {
   s.drive_in.add(split.drive_in);
   s.node.add(split.node);
   s.sync_out.add(split.sync_out);
-  (void)t0;
   g_isr_counts = g_isr_counts + (entry - t2);
   g_last_isr = entry - t2;
   g_last_drive = t1 - t2;

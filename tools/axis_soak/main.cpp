@@ -172,7 +172,6 @@ int main(int argc, char** argv) {
     if (fig.violations++ == 0) fig.first_violation = "tick " + std::to_string(fig.ticks) + ": " + what;
   };
   std::uint64_t pending_replies[kAxes] = {0, 0};  // commands sent to each node, not yet answered
-  bool enabled_wanted[kAxes] = {false, false};
   const float torque_limit = axis::shipped_params().torque_limit;
 
   for (std::uint64_t t = 0; t < total_ticks; ++t) {
@@ -234,7 +233,6 @@ int main(int argc, char** argv) {
       if (a.master.boot_phase() == hal::cia402::BootPhase::operational && st == axis::AxisState::disabled &&
           t % 100 == 50) {
         send(protocol::encode_simple(a.id, Command::enable), k, true);
-        enabled_wanted[k] = true;
       }
       if (st == axis::AxisState::fault && a.fault_kind < 0 && t % 100 == 20) {
         send(protocol::encode_simple(a.id, Command::clear_fault), k, true);
@@ -250,14 +248,9 @@ int main(int argc, char** argv) {
       if (rng.below(3000) == 0) {  // a parameter write every 3 s: f_o+ valid or a refused value
         const bool bad = rng.below(3) == 0;
         const float fo = bad ? -1.0F : 18.0F + static_cast<float>(rng.below(30)) / 10.0F;
-        const protocol::NodeConfig before = a.node.config();
         send(protocol::encode_set_param(a.id, protocol::ParamId::fo_pos, protocol::ParamValue::of_float(fo)), k, true);
         a.writes++;
-        if (bad) {
-          a.writes_refused++;
-          // The main loop handles it in this period (below): compared after service().
-          (void)before;
-        }
+        if (bad) a.writes_refused++;  // checked after the main loop handled it (below)
       }
       // Faults: one every 60 s on average per axis, removed after 50-300 ms.
       if (a.fault_kind < 0 && st == axis::AxisState::enabled && rng.below(60000) == 0) {
@@ -353,6 +346,5 @@ int main(int argc, char** argv) {
           axis::to_string(a.ax.state()));
     }
   }
-  (void)enabled_wanted;
   return fig.violations == 0 ? 0 : 1;
 }
