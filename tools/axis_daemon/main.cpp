@@ -120,9 +120,11 @@ void run_tick(Runner& r, std::int64_t window_ns) {
     b.master->begin_cycle();
     if (b.master->boot_phase() == hal::cia402::BootPhase::operational) wait_feedback(b, window_ns);
     r.node.tick();
+    r.stats.check(r.node);
     return;
   }
   r.node.tick();
+  r.stats.check(r.node);
   b.sim->advance(r.period_s);
 }
 

@@ -34,6 +34,7 @@ std::string Stats::json(const firmware::node::AxisNode& node, const hal::CanCoun
                 "\"frames_handled\": %u, \"errors_sent\": %u, \"errors_suppressed\": %u, \"tx_dropped\": %u, "
                 "\"conflicts\": %u, \"timeouts\": %u, \"syncs\": %u, "
                 "\"bus_rx_frames\": %u, \"bus_tx_frames\": %u, \"bus_rx_dropped\": %u, \"bus_error_frames\": %u, "
+                "\"invariant_violations\": %llu, \"largest_command_N\": %.3f, \"first_violation\": \"%s\", "
                 "\"state\": \"%s\", \"fault\": \"%s\", \"position_counts\": %d, \"drive\": %s}\n",
                 lockstep ? "lockstep" : "realtime", node.node_id(), static_cast<unsigned long long>(ticks_),
                 static_cast<unsigned long long>(late_ticks_), static_cast<unsigned long long>(resyncs_),
@@ -42,8 +43,10 @@ std::string Stats::json(const firmware::node::AxisNode& node, const hal::CanCoun
                 static_cast<double>(max_lateness_ns_) / 1e3, latency_ns_.size(), med, p99, mx, med / period_us,
                 p99 / period_us, c.frames_handled, c.errors_sent, c.errors_suppressed, c.tx_dropped, c.conflicts,
                 c.timeouts, c.syncs, bus.rx_frames, bus.tx_frames, bus.rx_dropped, bus.error_frames,
-                firmware::axis::to_string(node.axis().state()), firmware::axis::to_string(node.axis().fault()),
-                node.axis().telemetry().position_counts, drive_json.c_str());
+                static_cast<unsigned long long>(invariants_.violations), invariants_.largest_command_N,
+                invariants_.first_violation.c_str(), firmware::axis::to_string(node.axis().state()),
+                firmware::axis::to_string(node.axis().fault()), node.axis().telemetry().position_counts,
+                drive_json.c_str());
   return buf;
 }
 

@@ -8,6 +8,7 @@
 
 #include "firmware/node/axis_node.hpp"
 #include "hal/can.hpp"
+#include "tick_invariants.hpp"
 
 namespace axisd {
 
@@ -31,6 +32,8 @@ class Stats {
   void overrun() noexcept { overruns_++; }
   // A period's frame handling reached its bound (frames or time) with frames possibly left in the queue.
   void budget_used_up() noexcept { budget_used_up_++; }
+  // After each tick: the invariants of docs/testing.md "Soak" (counted, never acted on: the node's own checks act).
+  void check(const firmware::node::AxisNode& node) { invariants_.check(node, ticks_ + 1); }
   void move(std::int64_t latency_ns) noexcept {
     if (latency_ns_.size() < kMaxSamples) latency_ns_.push_back(latency_ns);
   }
@@ -48,6 +51,7 @@ class Stats {
   std::uint64_t overruns_ = 0;  // the loop fell behind by more than a period and restarted its schedule
   std::int64_t max_lateness_ns_ = 0;
   double sum_lateness_ns_ = 0.0;
+  tools::TickInvariants invariants_;
   std::vector<std::int64_t> latency_ns_;
   std::vector<std::int64_t> lateness_ns_;  // wake-up lateness per tick (the first kMaxSamples ticks)
 };

@@ -19,6 +19,7 @@
 #include "hal/cia402/master.hpp"
 #include "sim_hal/cia402_drive_node.hpp"
 #include "sim_hal/loopback_can.hpp"
+#include "tick_invariants.hpp"
 
 namespace {
 
@@ -99,12 +100,9 @@ struct Axis {
 
 struct Figures {
   std::uint64_t ticks = 0;
-  std::uint64_t violations = 0;
   std::uint64_t frames_sent = 0, garbage_sent = 0, commands_sent = 0, replies = 0, acks = 0, errors = 0;
   std::uint64_t unanswered = 0;  // commands without an ACK/ERROR/PARAM_VALUE by the next period
   std::uint64_t rx_dropped = 0;  // frames lost in a receive queue (the nodes', the host's, the drives')
-  double largest_command = 0.0;
-  std::string first_violation;
 };
 
 }  // namespace
@@ -168,29 +166,16 @@ int main(int argc, char** argv) {
   }
   Rng rng{o.seed * 0x9E3779B97F4A7C15ULL + 1};
   Figures fig;
-  auto violate = [&](const std::string& what) {
-    if (fig.violations++ == 0) fig.first_violation = "tick " + std::to_string(fig.ticks) + ": " + what;
-  };
+  tools::TickInvariants invariants;
+  auto violate = [&](const char* what) { invariants.violate(fig.ticks, what); };
   std::uint64_t pending_replies[kAxes] = {0, 0};  // commands sent to each node, not yet answered
   const float torque_limit = axis::shipped_params().torque_limit;
 
   for (std::uint64_t t = 0; t < total_ticks; ++t) {
     fig.ticks = t + 1;
     for (auto& a : xy) a->period();
-    // The invariants of the tick.
-    for (int k = 0; k < kAxes; ++k) {
-      const Axis& a = *xy[k];
-      const float u = a.ax.telemetry().law.u_c;
-      if (!std::isfinite(u) || std::fabs(u) > torque_limit) violate("command beyond the torque limit");
-      if (std::fabs(u) > fig.largest_command) fig.largest_command = std::fabs(u);
-      const auto s = static_cast<std::uint8_t>(a.ax.state());
-      if (s > static_cast<std::uint8_t>(axis::AxisState::enabling)) violate("invalid state");
-      const std::int32_t target = a.node.profile().target_counts();
-      if (a.ax.state() == axis::AxisState::enabled && (target < -kSoftLimit || target > kSoftLimit)) {
-        violate("profile target outside the soft limits");
-      }
-      if (a.ax.state() == axis::AxisState::fault && std::fabs(u) > 0.0F) violate("torque while faulted");
-    }
+    // The invariants of the tick (tools/common/tick_invariants.hpp, also axisd's own check).
+    for (auto& a : xy) invariants.check(a->node, fig.ticks);
     // The host: replies in, then this period's frames out.
     hal::CanFrame f;
     std::uint32_t errors_this_tick[kAxes] = {0, 0};
@@ -314,8 +299,8 @@ int main(int argc, char** argv) {
                 ", \"frames_sent\": %" PRIu64 ", \"garbage_sent\": %" PRIu64 ", \"commands\": %" PRIu64
                 ", \"replies\": %" PRIu64 ", \"unanswered\": %" PRIu64 ", \"lost_frames\": %" PRIu64
                 ", \"largest_command_N\": %.3f, \"axes\": [",
-                hours, fig.ticks, fig.violations, fig.frames_sent, fig.garbage_sent, fig.commands_sent, fig.replies,
-                fig.unanswered, fig.rx_dropped, fig.largest_command);
+                hours, fig.ticks, invariants.violations, fig.frames_sent, fig.garbage_sent, fig.commands_sent,
+                fig.replies, fig.unanswered, fig.rx_dropped, invariants.largest_command_N);
     for (int k = 0; k < kAxes; ++k) {
       const Axis& a = *xy[k];
       std::printf(
@@ -326,16 +311,17 @@ int main(int argc, char** argv) {
           a.recoveries, a.ax.telemetry().position_counts, a.ax.telemetry().target_counts,
           axis::to_string(a.ax.state()));
     }
-    std::printf("], \"first_violation\": \"%s\"}\n", fig.first_violation.c_str());
+    std::printf("], \"first_violation\": \"%s\"}\n", invariants.first_violation.c_str());
   } else {
     std::printf("simulated time     %.3f h (%" PRIu64 " ticks per axis, lock-step: 0 missed)\n", hours, fig.ticks);
-    std::printf("invariant checks   %" PRIu64 " violations%s%s\n", fig.violations,
-                fig.violations > 0 ? ", first: " : "", fig.first_violation.c_str());
+    std::printf("invariant checks   %" PRIu64 " violations%s%s\n", invariants.violations,
+                invariants.violations > 0 ? ", first: " : "", invariants.first_violation.c_str());
     std::printf("host frames        %" PRIu64 " sent (%" PRIu64 " commands, %" PRIu64 " garbage), %" PRIu64
                 " replies (%" PRIu64 " ACK, %" PRIu64 " ERROR), %" PRIu64 " unanswered, %" PRIu64 " lost\n",
                 fig.frames_sent, fig.commands_sent, fig.garbage_sent, fig.replies, fig.acks, fig.errors, fig.unanswered,
                 fig.rx_dropped);
-    std::printf("largest |u_c|      %.3f N (limit %.1f N)\n", fig.largest_command, static_cast<double>(torque_limit));
+    std::printf("largest |u_c|      %.3f N (limit %.1f N)\n", invariants.largest_command_N,
+                static_cast<double>(torque_limit));
     for (int k = 0; k < kAxes; ++k) {
       const Axis& a = *xy[k];
       std::printf(
@@ -346,5 +332,5 @@ int main(int argc, char** argv) {
           axis::to_string(a.ax.state()));
     }
   }
-  return fig.violations == 0 ? 0 : 1;
+  return invariants.violations == 0 ? 0 : 1;
 }
