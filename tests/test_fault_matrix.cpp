@@ -5,6 +5,7 @@
 // torque), the largest command after it became observable, and whether recovery went only through CLEAR_FAULT.
 // The test fails on any cell beyond its fault's bound, and when docs/safety.md's table is not the one measured here
 // (AXIS_WRITE_SAFETY_TABLE=path writes the measured table to that file, to paste into docs/safety.md).
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
@@ -41,10 +42,13 @@ enum class FaultCase : std::uint8_t {
   host_timeout,      // the host's heartbeats stop (setpoint timeout, action fault)
   host_bus_off,      // the controller's protocol bus goes bus-off (so the host's heartbeats stop arriving)
   flood,             // 64 garbage frames per tick on the protocol bus for 200 ticks: no fault
+  encoder_glitch,    // the drive's position actual jumps by 3000 counts (max_counts_per_tick 2000) and stays so
+  feedback_frozen,   // the drive's position actual freezes (velocity actual 0) while the plant moves on
 };
 constexpr FaultCase kFaults[] = {FaultCase::drive_reported, FaultCase::heartbeat_lost, FaultCase::feedback_missing,
                                  FaultCase::drive_bus_off,  FaultCase::host_timeout,   FaultCase::host_bus_off,
-                                 FaultCase::flood};
+                                 FaultCase::flood,          FaultCase::encoder_glitch, FaultCase::feedback_frozen};
+constexpr std::int32_t kGlitchCounts = 3000;
 const char* name(FaultCase f) {
   switch (f) {
     case FaultCase::drive_reported: return "drive fault (EMCY, statusword)";
@@ -54,6 +58,8 @@ const char* name(FaultCase f) {
     case FaultCase::host_timeout: return "host heartbeat lost (setpoint timeout, fault)";
     case FaultCase::host_bus_off: return "protocol bus bus-off";
     case FaultCase::flood: return "garbage flood on the protocol bus";
+    case FaultCase::encoder_glitch: return "encoder glitch (position jumps 3000 counts)";
+    case FaultCase::feedback_frozen: return "frozen feedback (position held)";
   }
   return "?";
 }
@@ -67,6 +73,10 @@ int bound(FaultCase f) {
     case FaultCase::host_timeout: return 1;      // the setpoint timeout expires
     case FaultCase::host_bus_off: return 1;
     case FaultCase::flood: return 0;
+    case FaultCase::encoder_glitch:
+      return 1;  // the TPDO with the jump arrives: that tick latches
+    // From the first tick with |e| above following_error_limit_counts: following_error_time_ms (100) later.
+    case FaultCase::feedback_frozen: return 101;
   }
   return 0;
 }
@@ -81,6 +91,31 @@ const char* name(StateCase s) {
     case StateCase::identifying: return "identifying";
   }
   return "?";
+}
+
+// What a fault must lead to in a state: its safe state within its bound, no fault at all, or nothing to watch.
+enum class Expect : std::uint8_t { safe_state, no_fault, not_watched };
+Expect expect(FaultCase f, StateCase s) {
+  // The setpoint timeout watches the host only while the axis follows setpoints (enabled): not while disabled or
+  // identifying (the identification is bounded by its own travel window and time).
+  if ((f == FaultCase::host_timeout || f == FaultCase::host_bus_off) &&
+      (s == StateCase::disabled || s == StateCase::identifying)) {
+    return Expect::not_watched;
+  }
+  if (f == FaultCase::flood) return Expect::no_fault;
+  // While disabled a jump only re-bases the estimate (a drive that re-homes after boot), docs/safety.md.
+  if (f == FaultCase::encoder_glitch && s == StateCase::disabled) return Expect::no_fault;
+  // A frozen reading is observable only through the error it leaves: disabled or at rest there is none, and the
+  // axis keeps commanding what it would; identifying, the identification's own bounds stop it.
+  if (f == FaultCase::feedback_frozen && s != StateCase::moving) return Expect::no_fault;
+  return Expect::safe_state;
+}
+const char* why_no_fault(FaultCase f) {
+  switch (f) {
+    case FaultCase::encoder_glitch: return "re-based while disabled";
+    case FaultCase::feedback_frozen: return "not observable (docs/safety.md)";
+    default: return "no fault";
+  }
 }
 
 constexpr CompensatorKind kKinds[] = {CompensatorKind::none, CompensatorKind::conventional, CompensatorKind::kubo,
@@ -197,10 +232,8 @@ Cell run_cell(FaultCase f, StateCase s, CompensatorKind kind) {
     r.periods(50);
     REQUIRE(r.ax.state() == axis::AxisState::identifying);
   }
-  // The setpoint timeout watches the host only while the axis follows setpoints (enabled): not while disabled or
-  // identifying (the identification is bounded by its own travel window and time).
-  if ((f == FaultCase::host_timeout || f == FaultCase::host_bus_off) &&
-      (s == StateCase::disabled || s == StateCase::identifying)) {
+  const Expect want = expect(f, s);
+  if (want == Expect::not_watched) {
     cell.applicable = false;
     return cell;
   }
@@ -249,6 +282,11 @@ Cell run_cell(FaultCase f, StateCase s, CompensatorKind kind) {
       r.flood_per_tick = 64;
       observable = t0 + 1;
       break;
+    case FaultCase::encoder_glitch:
+      r.drive.add_encoder_jump_counts(kGlitchCounts);
+      observable = t0 + 1;  // sampled at the next SYNC, read by that tick
+      break;
+    case FaultCase::feedback_frozen: r.drive.set_encoder_frozen(true); break;  // observable: |e| over the limit
   }
   (void)hb_before;
   int safe_at = -1;
@@ -256,6 +294,11 @@ Cell run_cell(FaultCase f, StateCase s, CompensatorKind kind) {
     r.period();
     if (f == FaultCase::feedback_missing && observable == 0 && r.master.counters().feedback_missed != missed_before) {
       observable = r.tick_count;  // the first period whose TPDO's window closed empty
+    }
+    if (f == FaultCase::feedback_frozen && observable == 0 && r.ax.state() == axis::AxisState::enabled) {
+      const auto& t = r.ax.telemetry();
+      const std::int64_t e = static_cast<std::int64_t>(t.target_counts) - t.position_counts;
+      if (std::llabs(e) > r.node.config().axis.faults.following_error_limit_counts) observable = r.tick_count;
     }
     const bool after_observable = observable != 0 && r.tick_count >= observable;
     if (after_observable && safe_at < 0) {
@@ -265,10 +308,11 @@ Cell run_cell(FaultCase f, StateCase s, CompensatorKind kind) {
         safe_at = static_cast<int>(r.tick_count - observable);
       }
     }
-    if (f == FaultCase::flood && r.tick_count >= t0 + 200) break;
+    if (want == Expect::no_fault && r.tick_count >= t0 + 200) break;
   }
-  if (f == FaultCase::flood) {
+  if (want == Expect::no_fault) {
     r.flood_per_tick = 0;
+    r.drive.set_encoder_frozen(false);
     cell.faulted = r.ax.state() == axis::AxisState::fault;
     cell.ticks = 0;
     cell.latched = true;
@@ -280,6 +324,7 @@ Cell run_cell(FaultCase f, StateCase s, CompensatorKind kind) {
   // The cause goes away; the axis must stay latched until CLEAR_FAULT.
   r.drive.set_heartbeat_enabled(true);
   r.drive.set_drop_all_tpdos(false);
+  r.drive.set_encoder_frozen(false);
   r.drive_bus.port(0).force_bus_state(hal::BusState::error_active);
   r.proto_bus.port(0).force_bus_state(hal::BusState::error_active);
   r.host_alive = true;
@@ -324,7 +369,7 @@ TEST_CASE("fault matrix: every fault in every state with every compensator reach
           applicable = false;
           break;
         }
-        if (f == FaultCase::flood) {
+        if (expect(f, s) == Expect::no_fault) {
           CHECK_FALSE(c.faulted);
           ticks += std::string(ticks.empty() ? "" : " / ") + (c.faulted ? "FAULT" : "no fault");
         } else {
@@ -343,9 +388,9 @@ TEST_CASE("fault matrix: every fault in every state with every compensator reach
               << " | - | not watched: the setpoint timeout counts only while enabled | - | - | - |\n";
         continue;
       }
-      if (f == FaultCase::flood) {
-        table << "| " << name(f) << " | " << name(s) << " | no fault | " << ticks << " | " << fmt(worst_u)
-              << " (the law's own) | - | - |\n";
+      if (expect(f, s) == Expect::no_fault) {
+        table << "| " << name(f) << " | " << name(s) << " | " << why_no_fault(f) << " | " << ticks << " | "
+              << fmt(worst_u) << " (the law's own) | - | - |\n";
       } else {
         table << "| " << name(f) << " | " << name(s) << " | " << bound(f) << " | " << ticks << " | " << fmt(worst_u)
               << " | " << latched << " | " << recovered << " |\n";
@@ -367,4 +412,36 @@ TEST_CASE("fault matrix: every fault in every state with every compensator reach
   REQUIRE(b != std::string::npos);
   REQUIRE(e != std::string::npos);
   CHECK(text.substr(b + begin.size(), e - b - begin.size()) == measured);
+}
+
+// The one cell the matrix cannot bound: a frozen reading during the identification's break-away ramp looks like a
+// mass that has not broken away yet. What bounds it is the ramp itself (docs/safety.md): the command never exceeds
+// max_command, and the identification aborts (no_breakaway) when the ramp reaches it, at max_command / ramp_rate
+// after its wait for rest.
+TEST_CASE("fault matrix: a frozen encoder during identification ends with the ramp, at max_command", "[fault_matrix]") {
+  Rig r(CompensatorKind::proposed_sampled);
+  for (int i = 0; i < 400 && r.master.boot_phase() != hal::cia402::BootPhase::operational; ++i) r.period();
+  r.host_send(protocol::encode_simple(kNode, Command::enable));
+  r.periods(50);
+  const axis::IdentificationConfig cfg{};
+  REQUIRE(r.ax.start_identification(cfg));
+  r.period();
+  r.drive.set_encoder_frozen(true);
+  const double x0_m = r.drive.plant_state().x_m;
+  double travel_m = 0.0, largest_N = 0.0;
+  int ticks = 0;
+  for (; ticks < 20000 && r.ax.state() == axis::AxisState::identifying; ++ticks) {
+    r.period();
+    travel_m = std::max(travel_m, std::fabs(r.drive.plant_state().x_m - x0_m));
+    largest_N = std::max(largest_N, std::fabs(static_cast<double>(r.ax.telemetry().law.u_c)));
+  }
+  // The identification first waits for rest (rest_time_s), then ramps from 0.
+  const double ramp_s = static_cast<double>(cfg.rest_time_s + cfg.max_command / cfg.ramp_rate_Nps);
+  WARN("frozen encoder while identifying: ended after "
+       << ticks << " ticks (" << axis::to_string(r.ax.identification().reason) << "), largest command " << largest_N
+       << " N, the unobserved plant travelled " << travel_m << " m");
+  CHECK(r.ax.state() == axis::AxisState::disabled);
+  CHECK(r.ax.identification().reason == axis::IdentAbort::no_breakaway);
+  CHECK(largest_N <= static_cast<double>(cfg.max_command));
+  CHECK(ticks <= static_cast<int>(ramp_s * 1000.0) + 10);
 }

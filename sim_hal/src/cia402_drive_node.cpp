@@ -874,12 +874,21 @@ std::uint16_t Cia402DriveNode::statusword() const noexcept {
   return sw;
 }
 
+void Cia402DriveNode::set_encoder_frozen(bool on) noexcept {
+  if (on && !encoder_frozen_) frozen_counts_ = position_counts();
+  encoder_frozen_ = on;
+}
+
 std::int32_t Cia402DriveNode::position_counts() const noexcept {
-  const std::int32_t c = encoder_counts(plant_.state().x_m, config_.metres_per_count);
+  if (encoder_frozen_) return frozen_counts_;
+  const auto c = static_cast<std::int32_t>(
+      static_cast<std::uint32_t>(encoder_counts(plant_.state().x_m, config_.metres_per_count)) +
+      static_cast<std::uint32_t>(encoder_offset_counts_));
   return (polarity_ & ds::kPolarityPosition) != 0 ? negate_saturated(c) : c;
 }
 
 std::int32_t Cia402DriveNode::velocity_counts_per_s() const noexcept {
+  if (encoder_frozen_) return 0;
   const double v = std::nearbyint(plant_.state().v_mps / config_.metres_per_count);
   std::int32_t c = 0;
   if (!(v > -2147483648.0)) {

@@ -54,7 +54,9 @@ class Drive:
             pass
         self.proc.wait(timeout=30)
         with open(self.stats_path) as f:
-            return json.load(f)
+            stats = json.load(f)
+        os.unlink(self.stats_path)
+        return stats
 
 
 class AxisState:

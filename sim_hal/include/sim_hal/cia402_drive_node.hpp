@@ -161,6 +161,10 @@ class Cia402DriveNode {
   bool add_sdo_abort(std::uint16_t index, std::uint8_t subindex, std::uint32_t code) noexcept;
   void clear_sdo_aborts() noexcept { abort_count_ = 0; }
   void set_mode_refusal(ModeRefusal m) noexcept { mode_refusal_ = m; }
+  // The encoder as the drive reads it (0x6064, 0x606C; the plant moves on regardless): a glitch, a jump of `counts`
+  // that stays (a burst of lost or spurious counts), and a frozen reading (position held, velocity 0).
+  void add_encoder_jump_counts(std::int32_t counts) noexcept { encoder_offset_counts_ += counts; }
+  void set_encoder_frozen(bool on) noexcept;
   // Moves the plant (at rest) to x_m, e.g. before power_on(); the plant's time restarts at 0.
   void set_position_m(double x_m) noexcept;
 
@@ -171,6 +175,8 @@ class Cia402DriveNode {
   [[nodiscard]] std::uint16_t controlword() const noexcept { return controlword_; }
   [[nodiscard]] std::int16_t target_torque() const noexcept { return target_torque_; }
   [[nodiscard]] std::int16_t torque_actual() const noexcept { return torque_actual_; }
+  // The plant's true state (what the encoder would read without injected encoder faults).
+  [[nodiscard]] const PlantState& plant_state() const noexcept { return plant_.state(); }
   // The force over the last plant period, N, in the plant's frame (polarity applied).
   [[nodiscard]] double applied_force_N() const noexcept { return applied_force_N_; }
   [[nodiscard]] std::int8_t mode_display() const noexcept { return mode_display_; }
@@ -297,6 +303,9 @@ class Cia402DriveNode {
   bool heartbeat_enabled_ = true;
   std::uint32_t drop_next_ = 0;
   bool drop_all_ = false;
+  std::int32_t encoder_offset_counts_ = 0;
+  bool encoder_frozen_ = false;
+  std::int32_t frozen_counts_ = 0;
   std::uint32_t delay_us_ = 0;
   std::uint32_t delay_syncs_ = 0;
   bool sdo_silent_ = false;
