@@ -55,6 +55,40 @@ double grid_theta(int i) noexcept {
   return kThetaSplit + (kPi - kThetaSplit) * static_cast<double>(j) / static_cast<double>(kLinPoints);
 }
 
+// Around a lightly damped mode (a general plant's resonance_theta): kModePoints more, linear over
+// [kModeLo, kModeHi] * theta_r, which holds the resonance and, for any mass split down to 1:9, the anti-resonance
+// the motor side sees (sqrt(Jm / (Jm + Jl)) * theta_r); merged into the grid in ascending order.
+constexpr int kModePoints = 96;
+constexpr double kModeLo = 0.3;
+constexpr double kModeHi = 1.5;
+
+class Grid {
+ public:
+  explicit Grid(double resonance_theta) noexcept {
+    if (resonance_theta > 0.0 && resonance_theta * kModeLo < kPi) {
+      lo_ = resonance_theta * kModeLo;
+      hi_ = resonance_theta * kModeHi < kPi ? resonance_theta * kModeHi : kPi;
+      extra_ = kModePoints;
+    }
+  }
+  [[nodiscard]] int size() const noexcept { return kLogPoints + kLinPoints + extra_; }
+  // Ascending; the last point is pi.
+  double next() noexcept {
+    const double b = base_ < kLogPoints + kLinPoints ? grid_theta(base_) : kInf;
+    const double e = mode_ < extra_ ? lo_ + (hi_ - lo_) * static_cast<double>(mode_) / (extra_ - 1) : kInf;
+    if (e < b) {
+      ++mode_;
+      return e;
+    }
+    ++base_;
+    return b;
+  }
+
+ private:
+  int base_ = 0, mode_ = 0, extra_ = 0;
+  double lo_ = 0.0, hi_ = 0.0;
+};
+
 // The model's sizes within the arrays, and values the formulas can take (validate() checks ranges beforehand).
 bool in_bounds(const LoopModel& m) noexcept {
   return m.velocity_window >= 1 && m.velocity_window <= control::VelocityEstimatorConfig::kMaxWindowTicks &&
@@ -117,18 +151,18 @@ void refine_k2(const SampledLoop& s, double lo, double hi, Sweep& w) noexcept {
 
 Sweep sweep(const SampledLoop& s) noexcept {
   Sweep w;
-  constexpr int kPoints = kLogPoints + kLinPoints;
+  Grid grid(s.general ? s.plant.resonance_theta : 0.0);
+  const int points = grid.size();
   Crossing best[kRefinedCrossings];  // the lowest estimates, ascending
   double prev_t = 0.0;
   cplx prev;
-  int k2_at = -1;
-  const double log_step = std::exp(kLnSplitOverMin / kLogPoints);
-  double t_log = kThetaMin;
-  for (int i = 0; i < kPoints; ++i) {
-    const double t = i < kLogPoints ? t_log : grid_theta(i);
-    t_log *= log_step;
+  double k2_lo = 0.0, k2_hi = 0.0;  // the grid points around the lowest k2 bound
+  bool k2_pending = false;          // the point after the lowest is still to come
+  for (int i = 0; i < points; ++i) {
+    const double t = grid.next();
     cplx l = loop_response(s, t);
-    if (i == kPoints - 1) {
+    if (k2_pending) k2_hi = t, k2_pending = false;
+    if (i == points - 1) {
       l = {l.real(), 0.0};  // z = -1: L is real
       if (l.real() < 0.0 && -1.0 / l.real() > 1.0 && -1.0 / l.real() < w.k_limit) {
         w.k_limit = -1.0 / l.real(), w.theta_limit = t;
@@ -142,17 +176,18 @@ Sweep sweep(const SampledLoop& s) noexcept {
       }
     }
     const double b = k2_bound(l);
-    if (b < w.k2) w.k2 = b, w.theta_k2 = t, k2_at = i;
+    if (b < w.k2) {
+      w.k2 = b, w.theta_k2 = t;
+      k2_lo = i > 0 ? prev_t : 0.5 * t;
+      k2_hi = kPi;
+      k2_pending = i < points - 1;
+    }
     prev_t = t, prev = l;
   }
   for (const Crossing& c : best) {
     if (std::isfinite(c.k_estimate)) refine_crossing(s, c, w);
   }
-  if (k2_at >= 0) {
-    const double lo = k2_at > 0 ? grid_theta(k2_at - 1) : 0.5 * grid_theta(0);
-    const double hi = k2_at < kPoints - 1 ? grid_theta(k2_at + 1) : kPi;
-    refine_k2(s, lo, hi, w);
-  }
+  if (std::isfinite(w.k2)) refine_k2(s, k2_lo, k2_hi, w);
   return w;
 }
 
@@ -163,6 +198,49 @@ double first_unstable(const SampledLoop& s, double lo, double hi) noexcept {
     (sampled_stable(s, mid) ? lo : hi) = mid;
   }
   return hi;
+}
+
+// From ascending powers of w = z - 1 to ascending powers of z: a(z) = sum a_i (z - 1)^i.
+void w_to_z(const double* a, int degree, double* out) noexcept {
+  for (int i = 0; i <= degree; ++i) out[i] = 0.0;
+  double binom[kMaxPlantStates + 1] = {1.0};  // the coefficients of (z - 1)^i, ascending
+  for (int i = 0; i <= degree; ++i) {
+    if (i > 0) {
+      for (int j = i; j > 0; --j) binom[j] = binom[j - 1] - binom[j];
+      binom[0] = -binom[0];
+    }
+    for (int j = 0; j <= i; ++j) out[j] += a[i] * binom[j];
+  }
+}
+
+// The characteristic polynomial of a general plant's loop (the same forms as the rigid one's, with D, N_y, N_v):
+// measured velocity z^d*D + k*(Kp*N_y + Kd*N_v); the backward difference over N ticks
+// N*T*z^(N+d)*D + k*((Kp*N*T + Kd)*z^N - Kd)*N_y.
+int general_characteristic(const SampledLoop& s, double k, double* c) noexcept {
+  const LoopModel& m = s.m;
+  const PlantPolys& p = s.plant;
+  const int n = p.degree, d = m.delay_ticks;
+  if (n < 1 || n > kMaxPlantStates) return -1;
+  double den[kMaxPlantStates + 1], ny[kMaxPlantStates + 1], nv[kMaxPlantStates + 1];
+  w_to_z(p.den, n, den);
+  w_to_z(p.num_y, n, ny);
+  w_to_z(p.num_v, n, nv);
+  if (m.measured_velocity) {
+    for (int i = 0; i <= n; ++i) {
+      c[i + d] += den[i];
+      c[i] += k * (m.Kp * ny[i] + m.Kd * nv[i]);
+    }
+    return n + d;
+  }
+  const int w = m.velocity_window;
+  const double nt = static_cast<double>(w) * s.T;
+  const double kc = m.Kp * nt + m.Kd;
+  for (int i = 0; i <= n; ++i) {
+    c[i + w + d] += nt * den[i];
+    c[i + w] += k * kc * ny[i];
+    c[i] -= k * m.Kd * ny[i];
+  }
+  return n + w + d;
 }
 
 }  // namespace
@@ -207,18 +285,45 @@ SampledLoop discretise(const LoopModel& m) noexcept {
   return s;
 }
 
+SampledLoop discretise(const LoopModel& m, const PlantPolys& plant) noexcept {
+  SampledLoop s;
+  s.m = m;
+  s.T = 1.0 / m.control_rate_hz;
+  s.general = true;
+  s.plant = plant;
+  return s;
+}
+
 cplx loop_response(const SampledLoop& s, double theta) noexcept {
   const LoopModel& m = s.m;
   const double c = std::cos(theta), sn = std::sin(theta);
   const double omc = one_minus_cos(c, sn);
   const cplx z(c, sn);
   const cplx z_minus_1(-omc, sn);
-  const cplx z_minus_p(s.one_minus_p - omc, sn);
-  const cplx num = s.b1 * z + s.b0;
   cplx l;
-  if (m.measured_velocity) {
+  if (s.general) {
+    // P_y = num_y/den and P_v = num_v/den, by Horner in w = z - 1.
+    const PlantPolys& p = s.plant;
+    cplx den = p.den[p.degree], ny = p.num_y[p.degree], nv = p.num_v[p.degree];
+    for (int i = p.degree - 1; i >= 0; --i) {
+      den = den * z_minus_1 + p.den[i];
+      ny = ny * z_minus_1 + p.num_y[i];
+      nv = nv * z_minus_1 + p.num_v[i];
+    }
+    if (m.measured_velocity) {
+      l = div(m.Kp * ny + m.Kd * nv, den);
+    } else {
+      const double nt = static_cast<double>(m.velocity_window) * theta;
+      const cplx one_minus_zn(one_minus_cos(std::cos(nt), std::sin(nt)), std::sin(nt));
+      l = div((m.Kp + m.Kd / (static_cast<double>(m.velocity_window) * s.T) * one_minus_zn) * ny, den);
+    }
+  } else if (m.measured_velocity) {
+    const cplx z_minus_p(s.one_minus_p - omc, sn);
+    const cplx num = s.b1 * z + s.b0;
     l = div(m.Kp * num + m.Kd * s.g2 * z_minus_1, z_minus_1 * z_minus_p);
   } else {
+    const cplx z_minus_p(s.one_minus_p - omc, sn);
+    const cplx num = s.b1 * z + s.b0;
     const double nt = static_cast<double>(m.velocity_window) * theta;
     const double cn = m.velocity_window == 1 ? c : std::cos(nt), sn_n = m.velocity_window == 1 ? sn : std::sin(nt);
     const cplx one_minus_zn(one_minus_cos(cn, sn_n), sn_n);  // 1 - z^-N: the backward difference
@@ -237,6 +342,7 @@ int characteristic_polynomial(const SampledLoop& s, double k, double* c) noexcep
   const int d = m.delay_ticks;
   if (!in_bounds(m)) return -1;
   for (int i = 0; i <= kMaxDegree; ++i) c[i] = 0.0;
+  if (s.general) return general_characteristic(s, k, c);
   if (m.measured_velocity) {
     // z^d*(z - 1)*(z - p) + k*(Kp*(b1*z + b0) + Kd*g2*(z - 1))
     c[d + 2] += 1.0;
@@ -288,14 +394,16 @@ bool sampled_stable(const SampledLoop& s, double k) noexcept {
   return schur_stable(c, n);
 }
 
-StabilityReport analyse(const LoopModel& m, double min_k2) noexcept {
+namespace {
+
+StabilityReport analyse_sampled(const SampledLoop& s, double min_k2) noexcept {
+  const LoopModel& m = s.m;
   StabilityReport r;
   r.model = m;
   r.min_k2 = min_k2;
   r.eq7 = eq7_value(m);
   r.margin_inf = 1.0 - r.eq7;
   r.continuous_stable = m.Kp > 0.0 && m.B_Nspm + m.Kt * m.Kd > 0.0;
-  const SampledLoop s = discretise(m);
   r.sampled_stable = sampled_stable(s, 1.0);
   if (r.sampled_stable) {
     const Sweep w = sweep(s);
@@ -318,6 +426,14 @@ StabilityReport analyse(const LoopModel& m, double min_k2) noexcept {
     r.verdict = axis::ParamError::sector_too_small;
   }
   return r;
+}
+
+}  // namespace
+
+StabilityReport analyse(const LoopModel& m, double min_k2) noexcept { return analyse_sampled(discretise(m), min_k2); }
+
+StabilityReport analyse(const LoopModel& m, const PlantPolys& plant, double min_k2) noexcept {
+  return analyse_sampled(discretise(m, plant), min_k2);
 }
 
 StabilityReport analyse(const axis::AxisParams& p) noexcept {

@@ -15,6 +15,7 @@
 
 #include <complex>
 #include <cstddef>
+#include <cstdint>
 
 #include "firmware/axis/params.hpp"
 
@@ -40,8 +41,21 @@ double eq7_value(const LoopModel& m) noexcept;  // (J*Kp - B*Kd)/(Kt*Kd^2); +inf
 std::complex<double> continuous_response(const LoopModel& m, double w_radps) noexcept;  // G(jw)
 double circle_margin(const LoopModel& m, double w_radps) noexcept;                      // 1 + Re(1/G(jw))
 
-// The plant under zero-order hold at T = 1/control_rate: Y(z)/U_n(z) = (b1*z + b0)/((z - 1)*(z - p)), and the
-// velocity V(z)/U_n(z) = g2/(z - p).
+// Any linear plant under zero-order hold (firmware/stability/linear_plant.hpp builds it from (A, B, C)): the
+// position Y(z)/U_n(z) = num_y(w)/den(w) and the velocity V(z)/U_n(z) = num_v(w)/den(w), polynomials in w = z - 1
+// by ascending power (w rather than z: near z = 1, where the integrator lives, no coefficient cancels).
+inline constexpr int kMaxPlantStates = 4;
+struct PlantPolys {
+  int degree = 0;  // of den; the numerators' are lower
+  double den[kMaxPlantStates + 1] = {};
+  double num_y[kMaxPlantStates + 1] = {};
+  double num_v[kMaxPlantStates + 1] = {};
+  double resonance_theta = 0.0;  // a lightly damped mode at z = exp(j*theta) the grid must resolve (0: none)
+};
+
+// The plant under zero-order hold at T = 1/control_rate. The rigid plant of LoopModel in closed form:
+// Y(z)/U_n(z) = (b1*z + b0)/((z - 1)*(z - p)), and the velocity V(z)/U_n(z) = g2/(z - p); or (general) any plant's
+// PlantPolys, with LoopModel's J, B, Kt then only the rigid equivalent of Eq. (7).
 struct SampledLoop {
   LoopModel m{};
   double T = 0.0;
@@ -50,9 +64,12 @@ struct SampledLoop {
   double b1 = 0.0;
   double b0 = 0.0;
   double g2 = 0.0;
+  bool general = false;
+  PlantPolys plant{};
 };
 
 SampledLoop discretise(const LoopModel& m) noexcept;
+SampledLoop discretise(const LoopModel& m, const PlantPolys& plant) noexcept;
 
 // The loop transfer from u_n back to -u at z = exp(j*theta): L = C(z)*P(z)*z^-d.
 std::complex<double> loop_response(const SampledLoop& s, double theta) noexcept;
@@ -61,7 +78,7 @@ std::complex<double> loop_response(const SampledLoop& s, double theta) noexcept;
 // returns the degree, or -1 (c untouched) for a model outside the firmware's ranges (window, delay, J, Kt, B, rate),
 // which the analysis then counts as unstable.
 inline constexpr int kMaxDegree =
-    control::VelocityEstimatorConfig::kMaxWindowTicks + axis::StabilitySettings::kMaxDelayTicks + 2;
+    control::VelocityEstimatorConfig::kMaxWindowTicks + axis::StabilitySettings::kMaxDelayTicks + kMaxPlantStates;
 int characteristic_polynomial(const SampledLoop& s, double k, double* c) noexcept;
 // All roots strictly inside the unit circle (Schur-Cohn reduction).
 bool schur_stable(const double* c, int degree) noexcept;
@@ -84,6 +101,8 @@ struct StabilityReport {
 };
 
 StabilityReport analyse(const LoopModel& m, double min_k2) noexcept;
+// The same for any linear plant: the controller, rate, velocity source and delay from m, the plant from `plant`.
+StabilityReport analyse(const LoopModel& m, const PlantPolys& plant, double min_k2) noexcept;
 StabilityReport analyse(const axis::AxisParams& p) noexcept;
 
 // The certificate's verdict for a parameter set that passed the range checks (validate() calls it).
