@@ -39,6 +39,11 @@ if(AXIS_FIRMWARE_ONLY)
   return()
 endif()
 
+# The host tools' JSON (nlohmann-json3-dev) and command lines (libcli11-dev), both header-only: docs/architecture.md,
+# "Host-side parsing". Found here so that the fuzz tree (which builds the tools' libraries) has them too.
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+
 if(AXIS_FUZZ)
   # A minimal tree, so that the CI smoke builds in a minute: the simulator, the SocketCAN parser and the tools'
   # libraries, each instrumented (the preset's flags); their programs are left out (EXCLUDE_FROM_ALL).

@@ -17,8 +17,9 @@ ensure_packages() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}" >/dev/null
 }
 
-# The packages every build needs.
-BUILD_PACKAGES=(g++ make cmake catch2 libeigen3-dev python3 python3-matplotlib)
+# The packages every build needs (nlohmann-json3-dev: the host tools' JSON; libcli11-dev: their command lines; both
+# header-only, found by CMake's find_package; the fuzz build needs them too).
+BUILD_PACKAGES=(g++ make cmake catch2 libeigen3-dev nlohmann-json3-dev libcli11-dev python3 python3-matplotlib)
 # What the whole test suite needs on top: the Cortex-M4F cross compiler (and its libstdc++ for the images), QEMU for
 # the emulator image (tests/emu), valgrind (callgrind benchmark), clang-format.
 TEST_PACKAGES=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev libstdc++-arm-none-eabi-newlib
