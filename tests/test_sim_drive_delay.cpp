@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -261,23 +262,34 @@ TEST_CASE("sweep output: existing JSON fields kept, per-delay entries and certif
   for (std::size_t i = 0; i < r.cases.size(); ++i)
     r.outcomes.push_back(outcome(r.run.metrics[i], r.run.exact[i], 1e-6));
   r.summary = summarize(r.grid.compensators, r.cases, r.outcomes);
-  const std::string j = sweep_json(r);
+  const std::string text = sweep_json(r);
+  const auto j = nlohmann::json::parse(text);  // valid JSON, one object
   // "compensators" holds the first delay only, under the names it always had.
-  const auto comps = j.find("\"compensators\": [");
-  const auto by_delay = j.find("\"by_delay\": [");
-  const auto certs = j.find("\"certificates\": [");
-  REQUIRE(comps != std::string::npos);
-  REQUIRE(by_delay != std::string::npos);
-  REQUIRE(certs != std::string::npos);
-  const std::string head = j.substr(comps, by_delay - comps);
-  CHECK(head.find("\"name\": \"proposed-sampled\", \"drive_delay_ticks\": 0, \"cases\": 1, \"pass_fraction\"") !=
-        std::string::npos);
-  CHECK(head.find("\"drive_delay_ticks\": 1") == std::string::npos);
-  CHECK(head.find("\"median_settling_ratio\"") != std::string::npos);
-  CHECK(j.substr(by_delay, certs - by_delay).find("\"name\": \"proposed-sampled\", \"drive_delay_ticks\": 1") !=
-        std::string::npos);
-  CHECK(j.find("{\"delay_ticks\": 1, \"verdict\": \"ok\"", certs) != std::string::npos);
-  CHECK(j.find("\"shipped_delays_ticks\": [0, 1]") != std::string::npos);
+  const auto& comps = j.at("compensators");
+  REQUIRE(comps.size() == 2);
+  CHECK(comps[1].at("name") == "proposed-sampled");
+  CHECK(comps[1].at("drive_delay_ticks") == 0);
+  CHECK(comps[1].at("cases") == 1);
+  for (const auto& c : comps) {
+    CHECK(c.at("drive_delay_ticks") == 0);
+    for (const char* f : {"pass_fraction", "worst_final_error_m", "worst_overshoot_m", "median_settling_ratio",
+                          "worst_settling_ratio", "unsettled", "violating_eq5_eq6", "all"}) {
+      CHECK(c.contains(f));
+    }
+  }
+  const auto& by_delay = j.at("by_delay");
+  REQUIRE(by_delay.size() == 3);
+  CHECK(by_delay[2].at("name") == "proposed-sampled");
+  CHECK(by_delay[2].at("drive_delay_ticks") == 1);
+  const auto& certs = j.at("certificates");
+  REQUIRE(certs.size() == 2);
+  CHECK(certs[1].at("delay_ticks") == 1);
+  CHECK(certs[1].at("verdict") == "ok");
+  CHECK(j.at("grid").at("shipped_delays_ticks").get<std::vector<int>>() == std::vector<int>{0, 1});
+  // The fields keep the order they always had (the first ones, and the summaries' name before its figures).
+  CHECK(text.find("\"runs\"") < text.find("\"cases\""));
+  CHECK(text.find("\"compensators\"") < text.find("\"by_delay\""));
+  CHECK(text.find("\"by_delay\"") < text.find("\"certificates\""));
   const auto c = certificates(r);
   REQUIRE(c.size() == 2);
   CHECK(c[0].k2 == Approx(5.53).margin(0.01));

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "json_out.hpp"
 #include "options.hpp"
 #include "python_script.hpp"
 #include "scenario.hpp"
@@ -21,6 +22,8 @@ namespace axis_sim {
 using firmware::axis::IdentificationConfig;
 using firmware::axis::IdentificationResult;
 using firmware::axis::IdentStatus;
+using tools_common::Json;
+using tools_common::json_number;
 
 IdentifyRun run_identification(const SimConfig& cfg, const IdentificationConfig& id, const TickObserver& observe,
                                double max_s) {
@@ -223,12 +226,6 @@ std::string take_identify_flags(int argc, char** argv, IdentifyOptions& o, std::
   return {};
 }
 
-std::string num(double x, const char* f = "%.6g") {
-  char b[48];
-  std::snprintf(b, sizeof b, f, x);
-  return b;
-}
-
 struct Quantity {
   const char* name;
   const char* unit;
@@ -247,8 +244,6 @@ std::vector<Quantity> quantities(const sim_hal::PlantParams& p, const Identifica
           {"B_neg_Nspm", "N*s/m", p.B_Nspm / kt, r.B_neg_Nspm, e.B_neg},
           {"B_Nspm", "N*s/m", p.B_Nspm / kt, r.B_Nspm, e.B}};
 }
-
-const char* yes(bool b) { return b ? "true" : "false"; }
 
 // The robustness benchmark's step verdicts (sweep_stats.hpp) on one plant, for the recommended design and for the
 // paper's hand-picked f_o = 19.5, f_u = 5, with plain and sampled Eq. (4).
@@ -309,18 +304,23 @@ int single(const Options& o, const IdentificationConfig& id, bool steps) {
   const bool holds_true = recommendation_holds(o.cfg.plant, r);
   const auto q = quantities(o.cfg.plant, r);
   if (o.json) {
-    std::ostringstream s;
-    s << "{\"status\": \"" << to_string(r.status) << "\", \"reason\": \"" << to_string(r.reason) << "\"";
-    for (const auto& x : q) s << ", \"true_" << x.name << "\": " << num(x.truth);
-    for (const auto& x : q) s << ", \"measured_" << x.name << "\": " << num(x.measured);
-    for (const auto& x : q) s << ", \"error_pct_" << x.name << "\": " << num(x.error_pct, "%.4g");
-    s << ", \"recommended_fo_pos_N\": " << num(r.fo_pos_N) << ", \"recommended_fo_neg_N\": " << num(r.fo_neg_N)
-      << ", \"recommended_fu_pos_N\": " << num(r.fu_pos_N) << ", \"recommended_fu_neg_N\": " << num(r.fu_neg_N)
-      << ", \"margin_o\": " << num(r.margin_o) << ", \"margin_u\": " << num(r.margin_u)
-      << ", \"eq5_eq6_hold\": " << yes(r.eq5_eq6_hold) << ", \"eq5_eq6_hold_true_plant\": " << yes(holds_true)
-      << ", \"duration_s\": " << num(run.duration_s) << ", \"travel_min_m\": " << num(run.travel_min_m)
-      << ", \"travel_max_m\": " << num(run.travel_max_m) << "}\n";
-    std::fputs(s.str().c_str(), stdout);
+    // Identified values to 6 significant digits, the errors to 4 (as printed before the move to nlohmann-json).
+    Json j{{"status", to_string(r.status)}, {"reason", to_string(r.reason)}};
+    for (const auto& x : q) j[std::string("true_") + x.name] = json_number(x.truth, 6);
+    for (const auto& x : q) j[std::string("measured_") + x.name] = json_number(x.measured, 6);
+    for (const auto& x : q) j[std::string("error_pct_") + x.name] = json_number(x.error_pct, 4);
+    j["recommended_fo_pos_N"] = json_number(r.fo_pos_N, 6);
+    j["recommended_fo_neg_N"] = json_number(r.fo_neg_N, 6);
+    j["recommended_fu_pos_N"] = json_number(r.fu_pos_N, 6);
+    j["recommended_fu_neg_N"] = json_number(r.fu_neg_N, 6);
+    j["margin_o"] = json_number(r.margin_o, 6);
+    j["margin_u"] = json_number(r.margin_u, 6);
+    j["eq5_eq6_hold"] = r.eq5_eq6_hold;
+    j["eq5_eq6_hold_true_plant"] = holds_true;
+    j["duration_s"] = json_number(run.duration_s, 6);
+    j["travel_min_m"] = json_number(run.travel_min_m, 6);
+    j["travel_max_m"] = json_number(run.travel_max_m, 6);
+    std::fputs((tools_common::json_text(j) + "\n").c_str(), stdout);
     return done ? 0 : 1;
   }
   std::printf("axis-sim identify: %s sensor, control rate %g Hz, 1 count = %g um, window +-%g mm\n",
@@ -384,12 +384,14 @@ int benchmark(const Options& o, const IdentificationConfig& id, bool steps) {
   bool met = aborted == 0;
   for (std::size_t i = 0; i < worst.size(); ++i) met = met && std::fabs(worst[i]) <= (i < 4 ? 5.0 : 10.0);
   if (o.json) {
-    std::ostringstream s;
-    s << "{\"sets\": " << plants.size() << ", \"aborted\": " << aborted << ", \"recommendation_holds\": " << holds;
-    for (std::size_t i = 0; i < worst.size(); ++i) s << ", \"worst_error_pct_" << q0[i].name << "\": " << num(worst[i]);
-    s << ", \"target_met\": " << yes(met) << ", \"max_duration_s\": " << num(max_duration)
-      << ", \"max_travel_m\": " << num(max_travel) << "}\n";
-    std::fputs(s.str().c_str(), stdout);
+    Json j{{"sets", plants.size()}, {"aborted", aborted}, {"recommendation_holds", holds}};
+    for (std::size_t i = 0; i < worst.size(); ++i) {
+      j[std::string("worst_error_pct_") + q0[i].name] = json_number(worst[i], 6);
+    }
+    j["target_met"] = met;
+    j["max_duration_s"] = json_number(max_duration, 6);
+    j["max_travel_m"] = json_number(max_travel, 6);
+    std::fputs((tools_common::json_text(j) + "\n").c_str(), stdout);
     return met ? 0 : 1;
   }
   std::printf(

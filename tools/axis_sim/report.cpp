@@ -5,16 +5,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "json_out.hpp"
+
 namespace axis_sim {
 namespace {
-
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.9g", x);
-  return b;
-}
-
-std::string opt(const std::optional<double>& x) { return x ? num(*x) : "null"; }
 
 std::string opt_ms(const std::optional<double>& x) {
   if (!x) return "never";
@@ -23,28 +17,38 @@ std::string opt_ms(const std::optional<double>& x) {
   return b;
 }
 
-}  // namespace
+using tools_common::Json;
+using tools_common::json_number;
 
-std::string case_json(const CaseReport& c) {
+Json opt(const std::optional<double>& x) { return x ? json_number(*x) : Json(nullptr); }
+
+Json case_object(const CaseReport& c) {
   const Metrics& m = c.metrics;
-  std::ostringstream s;
-  s << "{\"name\": \"" << c.name << "\", \"compensator\": \"" << c.compensator
-    << "\", \"overshoot_m\": " << num(m.overshoot_m) << ", \"final_error_m\": " << num(m.final_error_m)
-    << ", \"peak_to_peak_m\": " << num(m.peak_to_peak_m) << ", \"limit_cycle\": " << (m.limit_cycle ? "true" : "false")
-    << ", \"velocity_reversals\": " << m.velocity_reversals
-    << ", \"settling_time_2pct_s\": " << opt(m.settling_time_2pct_s)
-    << ", \"settling_time_1count_s\": " << opt(m.settling_time_1count_s) << "}";
-  return s.str();
+  return Json{{"name", c.name},
+              {"compensator", c.compensator},
+              {"overshoot_m", json_number(m.overshoot_m)},
+              {"final_error_m", json_number(m.final_error_m)},
+              {"peak_to_peak_m", json_number(m.peak_to_peak_m)},
+              {"limit_cycle", m.limit_cycle},
+              {"velocity_reversals", m.velocity_reversals},
+              {"settling_time_2pct_s", opt(m.settling_time_2pct_s)},
+              {"settling_time_1count_s", opt(m.settling_time_1count_s)}};
 }
 
+}  // namespace
+
+std::string case_json(const CaseReport& c) { return tools_common::json_text(case_object(c)); }
+
 std::string paper_json(const SimConfig& cfg, const std::vector<CaseReport>& cases) {
-  std::ostringstream s;
-  s << "{\"control_rate_hz\": " << num(cfg.control_rate_hz) << ", \"sensor\": \"" << cfg.sensor
-    << "\", \"step_m\": " << num(cfg.step_m) << ", \"duration_s\": " << num(cfg.duration_s)
-    << ", \"encoder_resolution_m\": " << num(cfg.encoder_resolution_m) << ", \"cases\": [";
-  for (std::size_t i = 0; i < cases.size(); ++i) s << (i ? ",\n  " : "\n  ") << case_json(cases[i]);
-  s << "\n]}\n";
-  return s.str();
+  Json all = Json::array();
+  for (const auto& c : cases) all.push_back(case_object(c));
+  const Json j{{"control_rate_hz", json_number(cfg.control_rate_hz)},
+               {"sensor", cfg.sensor},
+               {"step_m", json_number(cfg.step_m)},
+               {"duration_s", json_number(cfg.duration_s)},
+               {"encoder_resolution_m", json_number(cfg.encoder_resolution_m)},
+               {"cases", all}};
+  return tools_common::json_text(j, 1) + "\n";
 }
 
 std::string metrics_table(const std::vector<CaseReport>& cases, double count_m) {

@@ -5,31 +5,29 @@
 #include <sstream>
 #include <string>
 
+#include "json_out.hpp"
+
 namespace axis_sim {
 namespace {
 
-// JSON has no infinity or NaN: both print as null.
-std::string num(double x) {
-  if (!std::isfinite(x)) return "null";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.9g", x);
-  return b;
+using tools_common::Json;
+using tools_common::json_number;
+
+// JSON has no infinity or NaN: both print as null (json_number).
+Json list(const std::vector<double>& v) {
+  Json out = Json::array();
+  for (double x : v) out.push_back(json_number(x));
+  return out;
 }
 
-std::string list(const std::vector<double>& v) {
-  std::string s = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + num(v[i]);
-  return s + "]";
-}
-
-std::string totals_json(const Totals& t) {
-  std::ostringstream s;
-  s << "\"cases\": " << t.cases << ", \"pass_fraction\": " << num(t.pass_fraction())
-    << ", \"worst_final_error_m\": " << (t.cases ? num(t.worst_final_error_m) : "null")
-    << ", \"worst_overshoot_m\": " << (t.cases ? num(t.worst_overshoot_m) : "null")
-    << ", \"median_settling_ratio\": " << num(t.median_settling_ratio)
-    << ", \"worst_settling_ratio\": " << num(t.worst_settling_ratio) << ", \"unsettled\": " << t.unsettled;
-  return s.str();
+void add_totals(Json& j, const Totals& t) {
+  j["cases"] = t.cases;
+  j["pass_fraction"] = json_number(t.pass_fraction());
+  j["worst_final_error_m"] = t.cases ? json_number(t.worst_final_error_m) : Json(nullptr);
+  j["worst_overshoot_m"] = t.cases ? json_number(t.worst_overshoot_m) : Json(nullptr);
+  j["median_settling_ratio"] = json_number(t.median_settling_ratio);
+  j["worst_settling_ratio"] = json_number(t.worst_settling_ratio);
+  j["unsettled"] = t.unsettled;
 }
 
 std::string ratio(double x) {
@@ -63,27 +61,28 @@ void table_rows(std::ostringstream& s, const SweepResult& r, Totals CompensatorS
   }
 }
 
-std::string ints(const std::vector<int>& v) {
-  std::string s = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + std::to_string(v[i]);
-  return s + "]";
+Json summary_json(const CompensatorSummary& c) {
+  Json j{{"name", c.name}, {"drive_delay_ticks", c.drive_delay_ticks}};
+  add_totals(j, c.holding);
+  Json violating = Json::object();
+  add_totals(violating, c.violating);
+  j["violating_eq5_eq6"] = violating;
+  Json all = Json::object();
+  add_totals(all, c.all);
+  j["all"] = all;
+  return j;
 }
 
-std::string summary_json(const CompensatorSummary& c) {
-  std::ostringstream s;
-  s << "{\"name\": \"" << c.name << "\", \"drive_delay_ticks\": " << c.drive_delay_ticks << ", "
-    << totals_json(c.holding) << ",\n   \"violating_eq5_eq6\": {" << totals_json(c.violating) << "},\n   \"all\": {"
-    << totals_json(c.all) << "}}";
-  return s.str();
-}
-
-std::string certificate_json(const firmware::stability::StabilityReport& c) {
-  std::ostringstream s;
-  s << "{\"delay_ticks\": " << c.model.delay_ticks << ", \"verdict\": \"" << firmware::axis::to_string(c.verdict)
-    << "\", \"eq7\": " << num(c.eq7) << ", \"sampled_stable\": " << (c.sampled_stable ? "true" : "false")
-    << ", \"k2\": " << num(c.k2) << ", \"k2_hz\": " << num(c.k2_hz) << ", \"k_limit\": " << num(c.k_limit)
-    << ", \"k_limit_hz\": " << num(c.k_limit_hz) << ", \"min_k2\": " << num(c.min_k2) << "}";
-  return s.str();
+Json certificate_json(const firmware::stability::StabilityReport& c) {
+  return Json{{"delay_ticks", c.model.delay_ticks},
+              {"verdict", firmware::axis::to_string(c.verdict)},
+              {"eq7", json_number(c.eq7)},
+              {"sampled_stable", c.sampled_stable},
+              {"k2", json_number(c.k2)},
+              {"k2_hz", json_number(c.k2_hz)},
+              {"k_limit", json_number(c.k_limit)},
+              {"k_limit_hz", json_number(c.k_limit_hz)},
+              {"min_k2", json_number(c.min_k2)}};
 }
 
 std::string fixed(double x, const char* f) {
@@ -137,40 +136,49 @@ std::string sweep_table(const SweepResult& r) {
 std::string sweep_json(const SweepResult& r) {
   const auto& g = r.grid;
   const auto& b = r.base;
-  std::vector<double> asym(std::begin(kAsymmetries), std::end(kAsymmetries));
-  std::ostringstream s;
-  s << "{\"runs\": " << r.run.simulations << ", \"cases\": " << r.cases.size()
-    << ", \"duration_s\": " << num(b.duration_s) << ", \"wall_time_s\": " << num(r.run.wall_time_s)
-    << ", \"threads\": " << r.threads
-    << ",\n \"grid\": {\"steps_m\": " << list(g.steps_m.empty() ? default_steps_m() : g.steps_m)
-    << ", \"friction_spread\": " << num(g.friction_spread) << ", \"fs_nominal_N\": " << num(g.fs_nominal_N)
-    << ", \"fc_nominal_N\": " << num(g.fc_nominal_N)
-    << ", \"friction_levels\": " << list(friction_levels(g.friction_spread)) << ", \"asymmetries\": " << list(asym)
-    << ", \"friction_sets\": " << r.friction_sets.size() << ", \"stribeck_velocities_mps\": " << list(g.stribeck_mps)
-    << ", \"sensor\": \"" << b.sensor << "\", \"control_rate_hz\": " << num(b.control_rate_hz)
-    << ", \"encoder_resolution_m\": " << num(b.encoder_resolution_m) << ", \"fo_pos\": " << num(b.fo_pos)
-    << ", \"fo_neg\": " << num(b.fo_neg) << ", \"fu_pos\": " << num(b.fu_pos) << ", \"fu_neg\": " << num(b.fu_neg)
-    << ", \"f_hat_pos\": " << num(b.f_hat_pos) << ", \"f_hat_neg\": " << num(b.f_hat_neg)
-    << ", \"kubo_threshold_mps\": " << num(b.kubo_threshold_mps) << ", \"drive_delays_ticks\": " << ints(g.drive_delays)
-    << ", \"shipped_compensator\": \"" << kShippedCompensator
-    << "\", \"shipped_delays_ticks\": " << ints(compensator_delays(g, kShippedCompensator))
-    << "},\n \"compensators\": [";
+  const std::vector<double> asym(std::begin(kAsymmetries), std::end(kAsymmetries));
+  const Json grid{{"steps_m", list(g.steps_m.empty() ? default_steps_m() : g.steps_m)},
+                  {"friction_spread", json_number(g.friction_spread)},
+                  {"fs_nominal_N", json_number(g.fs_nominal_N)},
+                  {"fc_nominal_N", json_number(g.fc_nominal_N)},
+                  {"friction_levels", list(friction_levels(g.friction_spread))},
+                  {"asymmetries", list(asym)},
+                  {"friction_sets", r.friction_sets.size()},
+                  {"stribeck_velocities_mps", list(g.stribeck_mps)},
+                  {"sensor", b.sensor},
+                  {"control_rate_hz", json_number(b.control_rate_hz)},
+                  {"encoder_resolution_m", json_number(b.encoder_resolution_m)},
+                  {"fo_pos", json_number(b.fo_pos)},
+                  {"fo_neg", json_number(b.fo_neg)},
+                  {"fu_pos", json_number(b.fu_pos)},
+                  {"fu_neg", json_number(b.fu_neg)},
+                  {"f_hat_pos", json_number(b.f_hat_pos)},
+                  {"f_hat_neg", json_number(b.f_hat_neg)},
+                  {"kubo_threshold_mps", json_number(b.kubo_threshold_mps)},
+                  {"drive_delays_ticks", g.drive_delays},
+                  {"shipped_compensator", kShippedCompensator},
+                  {"shipped_delays_ticks", compensator_delays(g, kShippedCompensator)}};
   // "compensators": one entry per compensator at the grid's first delay (the figures of a sweep without delays);
   // "by_delay": every compensator at every delay it ran at.
   const int first = g.drive_delays.empty() ? 0 : g.drive_delays.front();
-  bool any = false;
+  Json compensators = Json::array();
+  Json by_delay = Json::array();
   for (const auto& c : r.summary) {
-    if (c.drive_delay_ticks != first) continue;
-    s << (any ? ",\n  " : "\n  ") << summary_json(c);
-    any = true;
+    if (c.drive_delay_ticks == first) compensators.push_back(summary_json(c));
+    by_delay.push_back(summary_json(c));
   }
-  s << "\n],\n \"by_delay\": [";
-  for (std::size_t i = 0; i < r.summary.size(); ++i) s << (i ? ",\n  " : "\n  ") << summary_json(r.summary[i]);
-  s << "\n],\n \"certificates\": [";
-  const auto certs = certificates(r);
-  for (std::size_t i = 0; i < certs.size(); ++i) s << (i ? ",\n  " : "\n  ") << certificate_json(certs[i]);
-  s << "\n]}\n";
-  return s.str();
+  Json certs = Json::array();
+  for (const auto& c : certificates(r)) certs.push_back(certificate_json(c));
+  const Json j{{"runs", r.run.simulations},
+               {"cases", r.cases.size()},
+               {"duration_s", json_number(b.duration_s)},
+               {"wall_time_s", json_number(r.run.wall_time_s)},
+               {"threads", r.threads},
+               {"grid", grid},
+               {"compensators", compensators},
+               {"by_delay", by_delay},
+               {"certificates", certs}};
+  return tools_common::json_text(j, 1) + "\n";
 }
 
 std::vector<firmware::stability::StabilityReport> certificates(const SweepResult& r) {
