@@ -3,7 +3,9 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -277,8 +279,12 @@ TEST_CASE("axisctl parses every float parameter value it prints bit for bit", "[
       failed++;
       UNSCOPED_INFO(text << " (bits 0x" << std::hex << v.bits << std::dec << ") does not parse back");
     }
-    // The JSON form prints the same digits.
-    if (json_number(static_cast<double>(x)) != text) failed++;
+    // The JSON form (nlohmann-json) reads back as the same float, the same number as the text.
+    const auto j = nlohmann::json::parse(tools_common::json_text(param_value_json(*kp, v)));
+    if (!j.is_number() || static_cast<float>(j.get<double>()) != x ||
+        j.get<double>() != std::strtod(text.c_str(), nullptr)) {
+      failed++;
+    }
   }
   CHECK(failed == 0);
   // Beyond the float range still refused: the next decimal after FLT_MAX's rounding interval, and 1e39.

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "cli.hpp"
 #include "format.hpp"
 #include "fuzz_input.hpp"
+#include "json_out.hpp"
 #include "options.hpp"
 #include "sim_config.hpp"
 #include "values.hpp"
@@ -63,9 +65,12 @@ void axisctl_values(const std::vector<std::string>& s, std::uint8_t k) {
       FUZZ_CHECK(axisctl::parse_param_value(info, printed).bits == v.bits);
     } catch (const axisctl::UsageError&) {
     }
-    const std::string j = axisctl::json_string(text);
+    // Any text as a JSON string (nlohmann-json; invalid UTF-8 becomes U+FFFD): valid JSON on one line, and the
+    // same text again when it was valid UTF-8.
+    const std::string j = tools_common::json_text(tools_common::Json(text));
     FUZZ_CHECK(j.size() >= 2 && j.front() == '"' && j.back() == '"');
     for (const char c : j) FUZZ_CHECK(static_cast<unsigned char>(c) >= 0x20);
+    FUZZ_CHECK(nlohmann::json::parse(j).is_string());
   }
 }
 
@@ -103,7 +108,10 @@ void axisctl_numbers(fuzz::Reader& in) {
     FUZZ_CHECK(x > 0.0 && x <= 65535.0 * 1e-4);
   } catch (const axisctl::UsageError&) {
   }
-  (void)axisctl::json_number(x);
+  {
+    const auto n = nlohmann::json::parse(tools_common::json_text(tools_common::json_number(x)));
+    FUZZ_CHECK(std::isfinite(x) ? n.is_number() : n.is_null());
+  }
   // Telemetry and ERROR replies as axisctl prints them, from arbitrary frames.
   hal::CanFrame f1 = in.frame();
   hal::CanFrame f2 = in.frame();

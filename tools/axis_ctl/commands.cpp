@@ -19,6 +19,9 @@ namespace {
 namespace protocol = firmware::protocol;
 using protocol::Command;
 using protocol::ParamId;
+using tools_common::Json;
+using tools_common::json_number;
+using tools_common::json_text;
 
 constexpr double kVelocityUnit = static_cast<double>(protocol::kMoveVelocityUnit_mps);
 constexpr double kAccelUnit = static_cast<double>(protocol::kMoveAccelUnit_mps2);
@@ -95,7 +98,7 @@ int simple(const Invocation& inv, Client& client, Command c, const char* what) {
   const std::uint8_t node = node_of(inv);
   client.command(node, protocol::encode_simple(node, c), what);
   if (inv.global.json) {
-    std::printf("{\"node\":%u,\"command\":\"%s\",\"ok\":true}\n", node, what);
+    std::printf("%s\n", json_text(Json{{"node", node}, {"command", what}, {"ok", true}}).c_str());
   } else {
     std::printf("node %u: %s acknowledged\n", node, what);
   }
@@ -114,12 +117,13 @@ int move(const Invocation& inv, Client& client) {
   std::vector<StatusPair> final_pairs;
   if (wait) final_pairs = wait_at_target(inv, client, {node});
   if (inv.global.json) {
-    std::string s = "{\"node\":" + std::to_string(node) + ",\"target_counts\":" + std::to_string(target) +
-                    ",\"target_m\":" + json_number(counts_to_metres(target, mpc)) +
-                    ",\"velocity_mps\":" + (velocity > 0 ? json_number(velocity) : "null") +
-                    ",\"acceleration_mps2\":" + (accel > 0 ? json_number(accel) : "null");
-    if (wait) s += ",\"status\":" + status_json(final_pairs.front(), mpc);
-    std::printf("%s}\n", s.c_str());
+    Json j{{"node", node},
+           {"target_counts", target},
+           {"target_m", json_number(counts_to_metres(target, mpc))},
+           {"velocity_mps", velocity > 0 ? json_number(velocity) : Json(nullptr)},
+           {"acceleration_mps2", accel > 0 ? json_number(accel) : Json(nullptr)}};
+    if (wait) j["status"] = status_object(final_pairs.front(), mpc);
+    std::printf("%s\n", json_text(j).c_str());
   } else {
     std::printf("node %u: moving to %" PRId32 " counts (%.9g m)\n", node, target, counts_to_metres(target, mpc));
     if (wait) {
@@ -175,17 +179,22 @@ int xy_move(const Invocation& inv, Client& client) {
   if (inv.global.json) {
     const auto axis = [&](std::uint8_t node, std::int32_t from, std::int32_t to, const AxisMove& m, double mpc,
                           int index) {
-      std::string s = "{\"node\":" + std::to_string(node) + ",\"from_counts\":" + std::to_string(from) +
-                      ",\"target_counts\":" + std::to_string(to) + ",\"distance_m\":" + json_number(m.distance_m) +
-                      ",\"moves\":" + (m.moves ? "true" : "false") +
-                      ",\"velocity_mps\":" + json_number(m.max_velocity_mps) +
-                      ",\"acceleration_mps2\":" + json_number(m.max_acceleration_mps2);
-      if (wait) s += ",\"status\":" + status_json(final_pairs[static_cast<std::size_t>(index)], mpc);
-      return s + "}";
+      Json j{{"node", node},
+             {"from_counts", from},
+             {"target_counts", to},
+             {"distance_m", json_number(m.distance_m)},
+             {"moves", m.moves},
+             {"velocity_mps", json_number(m.max_velocity_mps)},
+             {"acceleration_mps2", json_number(m.max_acceleration_mps2)}};
+      if (wait) j["status"] = status_object(final_pairs[static_cast<std::size_t>(index)], mpc);
+      return j;
     };
-    std::printf("{\"path_m\":%s,\"velocity_mps\":%s,\"acceleration_mps2\":%s,\"x\":%s,\"y\":%s}\n",
-                json_number(plan.path_m).c_str(), json_number(v).c_str(), json_number(a).c_str(),
-                axis(xn, px, tx, plan.x, mpc_x, 0).c_str(), axis(yn, py, ty, plan.y, mpc_y, 1).c_str());
+    const Json j{{"path_m", json_number(plan.path_m)},
+                 {"velocity_mps", json_number(v)},
+                 {"acceleration_mps2", json_number(a)},
+                 {"x", axis(xn, px, tx, plan.x, mpc_x, 0)},
+                 {"y", axis(yn, py, ty, plan.y, mpc_y, 1)}};
+    std::printf("%s\n", json_text(j).c_str());
   } else {
     std::printf("path %.9g m, limits %g m/s, %g m/s^2 (0: unlimited)\n", plan.path_m, v, a);
     const auto line = [&](const char* name, std::uint8_t node, std::int32_t from, std::int32_t to, const AxisMove& m) {
@@ -206,20 +215,20 @@ int xy_move(const Invocation& inv, Client& client) {
   return kExitOk;
 }
 
-std::string param_json(const protocol::ParamInfo& info, protocol::ParamValue v) {
-  std::string value = info.type == protocol::ParamType::f32 ? json_number(static_cast<double>(v.as_float()))
-                                                            : std::to_string(v.as_int());
-  std::string s = "{\"id\":" + std::to_string(static_cast<int>(info.id)) + ",\"name\":" + json_string(info.name) +
-                  ",\"type\":" + (info.type == protocol::ParamType::f32 ? "\"f32\"" : "\"i32\"") +
-                  ",\"unit\":" + json_string(info.unit) + ",\"read_only\":" + (info.read_only ? "true" : "false") +
-                  ",\"value\":" + value;
-  if (const std::string name = param_value_name(info, v); !name.empty()) s += ",\"value_name\":" + json_string(name);
-  return s + "}";
+Json param_json(const protocol::ParamInfo& info, protocol::ParamValue v) {
+  Json j{{"id", static_cast<int>(info.id)},
+         {"name", info.name},
+         {"type", info.type == protocol::ParamType::f32 ? "f32" : "i32"},
+         {"unit", info.unit},
+         {"read_only", info.read_only},
+         {"value", param_value_json(info, v)}};
+  if (const std::string name = param_value_name(info, v); !name.empty()) j["value_name"] = name;
+  return j;
 }
 
 void print_param(const Invocation& inv, const protocol::ParamInfo& info, protocol::ParamValue v) {
   if (inv.global.json) {
-    std::printf("%s\n", param_json(info, v).c_str());
+    std::printf("%s\n", json_text(param_json(info, v)).c_str());
   } else {
     // An enumerated value carries its name instead of a unit ("compensator = 4 (proposed-sampled)").
     const bool named = !param_value_name(info, v).empty();
@@ -235,7 +244,7 @@ int get(const Invocation& inv, Client& client) {
   if (ref.info != nullptr) {
     print_param(inv, *ref.info, v);
   } else if (inv.global.json) {
-    std::printf("{\"id\":%u,\"bits\":%" PRIu32 "}\n", ref.raw_id, v.bits);
+    std::printf("%s\n", json_text(Json{{"id", ref.raw_id}, {"bits", v.bits}}).c_str());
   } else {
     std::printf("parameter %u = 0x%08" PRIx32 " (not in axisctl's table)\n", ref.raw_id, v.bits);
   }
@@ -253,20 +262,20 @@ int set(const Invocation& inv, Client& client) {
 int params(const Invocation& inv, Client& client) {
   std::size_t count = 0;
   const protocol::ParamInfo* table = protocol::param_table(count);
-  std::string json = "{\"node\":" + std::to_string(inv.global.node) + ",\"params\":{";
+  Json all = Json::object();
   if (!inv.global.json) std::printf("%-3s %-26s %-3s %-22s %-7s %s\n", "id", "name", "typ", "value", "unit", "");
   for (std::size_t i = 0; i < count; ++i) {
     const auto& info = table[i];
     const protocol::ParamValue v = client.get_param(node_of(inv), static_cast<std::uint8_t>(info.id));
     if (inv.global.json) {
-      json += (i > 0 ? "," : "") + json_string(info.name) + ":" + param_json(info, v);
+      all[info.name] = param_json(info, v);
     } else {
       std::printf("%-3d %-26s %-3s %-22s %-7s %s\n", static_cast<int>(info.id), info.name,
                   info.type == protocol::ParamType::f32 ? "f32" : "i32", format_param_value(info, v).c_str(), info.unit,
                   info.read_only ? "read-only" : "");
     }
   }
-  if (inv.global.json) std::printf("%s}}\n", json.c_str());
+  if (inv.global.json) std::printf("%s\n", json_text(Json{{"node", inv.global.node}, {"params", all}}).c_str());
   return kExitOk;
 }
 

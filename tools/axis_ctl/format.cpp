@@ -21,8 +21,6 @@ constexpr FlagName kFlags[] = {
     {protocol::kFlagNodeConflict, "node_conflict"},   {protocol::kFlagErrorsSuppressed, "errors_suppressed"},
 };
 
-std::string num(double v) { return json_number(v); }
-
 }  // namespace
 
 const char* state_name(std::uint8_t state) {
@@ -71,23 +69,30 @@ std::string status_text(const StatusPair& p, double metres_per_count) {
   return buf;
 }
 
-std::string status_json(const StatusPair& p, double metres_per_count) {
+tools_common::Json status_object(const StatusPair& p, double metres_per_count) {
+  using tools_common::json_number;
   const auto& s = p.status;
   const auto& m = p.motion;
-  std::string flags = "[";
+  tools_common::Json flags = tools_common::Json::array();
   for (const auto& f : kFlags) {
-    if ((s.flags & f.bit) == 0) continue;
-    if (flags.size() > 1) flags += ",";
-    flags += json_string(f.name);
+    if ((s.flags & f.bit) != 0) flags.push_back(f.name);
   }
-  flags += "]";
-  return "{\"node\":" + std::to_string(p.node) + ",\"state\":" + json_string(state_name(s.state)) +
-         ",\"fault\":" + json_string(fault_name(s.fault)) + ",\"flags\":" + std::to_string(s.flags) +
-         ",\"flag_names\":" + flags + ",\"last_error\":" + json_string(protocol::to_string(s.last_error)) +
-         ",\"position_counts\":" + std::to_string(s.position_counts) +
-         ",\"position_m\":" + num(counts_to_metres(s.position_counts, metres_per_count)) +
-         ",\"velocity_mps\":" + num(static_cast<double>(m.velocity_mps)) + ",\"u_N\":" + num(static_cast<double>(m.u)) +
-         ",\"u_c_N\":" + num(static_cast<double>(m.u_c)) + ",\"tick\":" + std::to_string(m.tick) + "}";
+  return {{"node", p.node},
+          {"state", state_name(s.state)},
+          {"fault", fault_name(s.fault)},
+          {"flags", s.flags},
+          {"flag_names", flags},
+          {"last_error", protocol::to_string(s.last_error)},
+          {"position_counts", s.position_counts},
+          {"position_m", json_number(counts_to_metres(s.position_counts, metres_per_count))},
+          {"velocity_mps", json_number(static_cast<double>(m.velocity_mps))},
+          {"u_N", json_number(static_cast<double>(m.u))},
+          {"u_c_N", json_number(static_cast<double>(m.u_c))},
+          {"tick", m.tick}};
+}
+
+std::string status_json(const StatusPair& p, double metres_per_count) {
+  return tools_common::json_text(status_object(p, metres_per_count));
 }
 
 std::string csv_header() {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "firmware/protocol/protocol.hpp"
+#include "json_out.hpp"
 
 namespace axisctl {
 
@@ -22,6 +23,8 @@ const char* fault_name(std::uint8_t fault);
 std::string flag_names(std::uint8_t flags);
 
 std::string status_text(const StatusPair& p, double metres_per_count);
+// The pair as one JSON object (nlohmann-json), and its compact text.
+tools_common::Json status_object(const StatusPair& p, double metres_per_count);
 std::string status_json(const StatusPair& p, double metres_per_count);
 
 // stream's CSV: the header (no newline) and one row (no newline). host_time_s is the host clock since the start.

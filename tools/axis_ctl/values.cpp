@@ -120,23 +120,9 @@ std::string format_param_value(const ParamInfo& info, ParamValue v) {
   return s;
 }
 
-std::string json_number(double v) { return std::isfinite(v) ? fmt("%.9g", v) : std::string("null"); }
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
+tools_common::Json param_value_json(const ParamInfo& info, ParamValue v) {
+  if (info.type == ParamType::f32) return tools_common::json_number(static_cast<double>(v.as_float()), 9);
+  return v.as_int();
 }
 
 }  // namespace axisctl

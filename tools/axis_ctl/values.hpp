@@ -7,6 +7,7 @@
 #include <string>
 
 #include "firmware/protocol/parameters.hpp"
+#include "json_out.hpp"
 
 namespace axisctl {
 
@@ -41,8 +42,8 @@ std::string param_value_name(const firmware::protocol::ParamInfo& info, firmware
 // (firmware::protocol::kProtocolVersion): "" when they are the same, else the message that goes with kExitVersion.
 std::string protocol_version_mismatch(std::uint8_t node, std::int32_t reported);
 
-// A float as JSON (null for NaN or infinity) and as text, with 9 significant digits (exact round trip of a float).
-std::string json_number(double v);
-std::string json_string(const std::string& s);
+// A parameter's value as JSON (nlohmann-json): an integer for i32, for f32 a number with 9 significant digits (the
+// float reads back exactly, as from format_param_value's text).
+tools_common::Json param_value_json(const firmware::protocol::ParamInfo& info, firmware::protocol::ParamValue v);
 
 }  // namespace axisctl
