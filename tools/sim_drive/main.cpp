@@ -13,6 +13,7 @@
 
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
+#include "json_out.hpp"
 #include "sim_drive_options.hpp"
 #include "sim_hal/cia402_drive_node.hpp"
 
@@ -67,26 +68,41 @@ struct StdinLines {
 };
 
 std::string stats_json(const sim_drive::Options& o, const sim_hal::Cia402DriveNode& node, const hal::CanCounters& bus) {
+  using tools_common::Json;
   const auto& c = node.counters();
-  char b[2048];
-  std::snprintf(b, sizeof b,
-                "{\"node\": %d, \"iface\": \"%s\", \"lockstep\": %s, \"period_us\": %u, \"syncs\": %llu,\n"
-                " \"frames_in\": {\"nmt\": %u, \"sync\": %u, \"sdo\": %u, \"rpdo\": %u, \"ignored\": %u},\n"
-                " \"frames_out\": {\"bootup\": %u, \"heartbeat\": %u, \"emcy\": %u, \"sdo\": %u, \"sdo_abort\": %u, "
-                "\"tpdo\": %u},\n"
-                " \"tpdo_dropped\": %u, \"tpdo_delayed\": %u, \"sdo_ignored\": %u, \"rpdo_length_errors\": %u, "
-                "\"tx_failed\": %u,\n"
-                " \"bus\": {\"rx_frames\": %u, \"tx_frames\": %u, \"rx_dropped\": %u, \"tx_would_block\": %u, "
-                "\"error_frames\": %u},\n"
-                " \"final\": {\"nmt\": \"%s\", \"state\": \"%s\", \"statusword\": %u, \"error_code\": %u, "
-                "\"position_counts\": %d}}\n",
-                o.node, o.iface.c_str(), o.lockstep ? "true" : "false", o.period_us,
-                static_cast<unsigned long long>(c.syncs), c.rx_nmt, c.rx_sync, c.rx_sdo, c.rx_rpdo, c.rx_ignored,
-                c.tx_bootup, c.tx_heartbeat, c.tx_emcy, c.tx_sdo, c.tx_sdo_abort, c.tx_tpdo, c.tpdo_dropped,
-                c.tpdo_delayed, c.sdo_ignored, c.rpdo_length_errors, c.tx_failed, bus.rx_frames, bus.tx_frames,
-                bus.rx_dropped, bus.tx_would_block, bus.error_frames, hal::canopen::to_string(node.nmt_state()),
-                hal::cia402::to_string(node.state()), node.statusword(), node.error_code(), node.position_counts());
-  return b;
+  const Json j{
+      {"node", o.node},
+      {"iface", o.iface},
+      {"lockstep", o.lockstep},
+      {"period_us", o.period_us},
+      {"syncs", c.syncs},
+      {"frames_in",
+       {{"nmt", c.rx_nmt}, {"sync", c.rx_sync}, {"sdo", c.rx_sdo}, {"rpdo", c.rx_rpdo}, {"ignored", c.rx_ignored}}},
+      {"frames_out",
+       {{"bootup", c.tx_bootup},
+        {"heartbeat", c.tx_heartbeat},
+        {"emcy", c.tx_emcy},
+        {"sdo", c.tx_sdo},
+        {"sdo_abort", c.tx_sdo_abort},
+        {"tpdo", c.tx_tpdo}}},
+      {"tpdo_dropped", c.tpdo_dropped},
+      {"tpdo_delayed", c.tpdo_delayed},
+      {"sdo_ignored", c.sdo_ignored},
+      {"rpdo_length_errors", c.rpdo_length_errors},
+      {"tx_failed", c.tx_failed},
+      {"bus",
+       {{"rx_frames", bus.rx_frames},
+        {"tx_frames", bus.tx_frames},
+        {"rx_dropped", bus.rx_dropped},
+        {"tx_would_block", bus.tx_would_block},
+        {"error_frames", bus.error_frames}}},
+      {"final",
+       {{"nmt", hal::canopen::to_string(node.nmt_state())},
+        {"state", hal::cia402::to_string(node.state())},
+        {"statusword", node.statusword()},
+        {"error_code", node.error_code()},
+        {"position_counts", node.position_counts()}}}};
+  return tools_common::json_text(j, 1) + "\n";
 }
 
 }  // namespace
