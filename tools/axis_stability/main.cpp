@@ -16,6 +16,7 @@
 
 #include "firmware/axis/params.hpp"
 #include "firmware/stability/stability.hpp"
+#include "json_out.hpp"
 #include "python_script.hpp"
 
 #ifndef AXIS_SOURCE_DIR
@@ -153,14 +154,13 @@ std::string parse(int argc, char** argv, Options& o) {
   return {};
 }
 
+// A figure for the plot script's arguments ("null" for inf and NaN, which it reads as absent).
 std::string num(double x) {
   if (!std::isfinite(x)) return "null";
   char b[32];
   std::snprintf(b, sizeof b, "%.6g", x);
   return b;
 }
-
-const char* yes(bool b) { return b ? "true" : "false"; }
 
 // The best of 10 batches of 200 validate() calls: the cost without the noise of other processes.
 double check_cost_us(const AxisParams& p) {
@@ -176,24 +176,36 @@ double check_cost_us(const AxisParams& p) {
   return best;
 }
 
+// Numbers to 6 significant digits (as printed before the move to nlohmann-json); null for inf and NaN.
 void print_json(const fs::StabilityReport& r, const char* message, double cost_us) {
+  using tools_common::json_number;
   const fs::LoopModel& m = r.model;
-  std::printf(
-      "{\"Kp\": %s, \"Kd\": %s, \"J_kg\": %s, \"B_Nspm\": %s, \"Kt\": %s, \"control_rate_hz\": %s, "
-      "\"velocity_window\": %d, \"velocity_source\": \"%s\", \"delay_ticks\": %d, \"eq7\": %s, \"margin_inf\": %s, "
-      "\"continuous_stable\": %s, \"sampled_stable\": %s, \"k_limit\": %s, \"k_limit_hz\": %s, \"k2\": %s, "
-      "\"k2_hz\": %s, \"min_k2\": %s, \"verdict\": \"%s\", \"passes\": %s, \"message\": \"%s\"",
-      num(m.Kp).c_str(), num(m.Kd).c_str(), num(m.J_kg).c_str(), num(m.B_Nspm).c_str(), num(m.Kt).c_str(),
-      num(m.control_rate_hz).c_str(), m.velocity_window, m.measured_velocity ? "drive" : "encoder", m.delay_ticks,
-      num(r.eq7).c_str(), num(r.margin_inf).c_str(), yes(r.continuous_stable), yes(r.sampled_stable),
-      num(r.k_limit).c_str(), num(r.k_limit_hz).c_str(), num(r.k2).c_str(), num(r.k2_hz).c_str(), num(r.min_k2).c_str(),
-      r.verdict == ParamError::ok                 ? "ok"
-      : r.verdict == ParamError::eq7_violated     ? "eq7_violated"
-      : r.verdict == ParamError::sampled_unstable ? "sampled_unstable"
-                                                  : "sector_too_small",
-      yes(r.verdict == ParamError::ok), message);
-  if (cost_us > 0.0) std::printf(", \"check_us\": %s", num(cost_us).c_str());
-  std::printf("}\n");
+  tools_common::Json j{{"Kp", json_number(m.Kp, 6)},
+                       {"Kd", json_number(m.Kd, 6)},
+                       {"J_kg", json_number(m.J_kg, 6)},
+                       {"B_Nspm", json_number(m.B_Nspm, 6)},
+                       {"Kt", json_number(m.Kt, 6)},
+                       {"control_rate_hz", json_number(m.control_rate_hz, 6)},
+                       {"velocity_window", m.velocity_window},
+                       {"velocity_source", m.measured_velocity ? "drive" : "encoder"},
+                       {"delay_ticks", m.delay_ticks},
+                       {"eq7", json_number(r.eq7, 6)},
+                       {"margin_inf", json_number(r.margin_inf, 6)},
+                       {"continuous_stable", r.continuous_stable},
+                       {"sampled_stable", r.sampled_stable},
+                       {"k_limit", json_number(r.k_limit, 6)},
+                       {"k_limit_hz", json_number(r.k_limit_hz, 6)},
+                       {"k2", json_number(r.k2, 6)},
+                       {"k2_hz", json_number(r.k2_hz, 6)},
+                       {"min_k2", json_number(r.min_k2, 6)},
+                       {"verdict", r.verdict == ParamError::ok                 ? "ok"
+                                   : r.verdict == ParamError::eq7_violated     ? "eq7_violated"
+                                   : r.verdict == ParamError::sampled_unstable ? "sampled_unstable"
+                                                                               : "sector_too_small"},
+                       {"passes", r.verdict == ParamError::ok},
+                       {"message", message}};
+  if (cost_us > 0.0) j["check_us"] = json_number(cost_us, 6);
+  std::printf("%s\n", tools_common::json_text(j).c_str());
 }
 
 // The curve points: G(jw) over w (log-spaced), and L(e^jθ) over θ in (0, pi] as f = θ/(2*pi*T).
