@@ -24,8 +24,8 @@ catch_discover_tests(firmware_tests TEST_PREFIX "fw/" EXTRA_ARGS -w NoTests)
 
 file(GLOB AXIS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(axis_tests main.cpp bxcan_model.cpp ${AXIS_TEST_SOURCES})
-target_link_libraries(axis_tests PRIVATE axis_firmware axis_sim_hal axis_sim_lib axis_ctl_lib axis_socketcan axis_hal_linux
-                                         axis_hal_bxcan Catch2::Catch2)
+target_link_libraries(axis_tests PRIVATE axis_firmware axis_sim_hal axis_sim_lib axis_ctl_lib axisd_options axis_socketcan
+                                         axis_hal_linux axis_hal_bxcan Catch2::Catch2)
 target_compile_definitions(axis_tests PRIVATE AXIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(axis_tests EXTRA_ARGS -w NoTests)
 
@@ -34,6 +34,8 @@ add_subdirectory(vcan)
 # axisd's statistics while it runs and at exit (no CAN: --iface none).
 add_test(NAME axisd_stats_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/axisd_stats.sh $<TARGET_FILE:axisd>)
 set_tests_properties(axisd_stats_report PROPERTIES TIMEOUT 60)
+# The usage error's exit status, through axisd's main (1) and sim-drive's (1): the parsers are CLI11's since issue 11.
+add_test(NAME axisd_usage_exit_status COMMAND sh -c "\"$0\" --no-such-option; test $? -eq 1 && \"$0\" --help | grep -q -- --stats-json" $<TARGET_FILE:axisd>)
 
 # The CAN path in the MCU's order (tools/axis_image/can_loop, the emulator image's program) as a host test too.
 target_sources(axis_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/axis_image/can_loop.cpp)

@@ -1,4 +1,9 @@
 # axisd: the firmware's Linux build (the node on SocketCAN; the drive: the simulated plant in process, or a CiA 402
-# drive over CAN). The shipped parameters come from the firmware, not from axis-sim's library.
-add_executable(axisd main.cpp options.cpp stats.cpp)
-target_link_libraries(axisd PRIVATE axis_firmware axis_sim_hal axis_socketcan axis_hal_linux CLI11::CLI11)
+# drive over CAN). The shipped parameters come from the firmware, not from axis-sim's library. Its command line
+# (CLI11) is a library of its own so that tests/test_axisd_options.cpp can parse without a daemon.
+add_library(axisd_options STATIC options.cpp)
+target_include_directories(axisd_options PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(axisd_options PUBLIC axis_tool_common)
+
+add_executable(axisd main.cpp stats.cpp)
+target_link_libraries(axisd PRIVATE axisd_options axis_firmware axis_sim_hal axis_socketcan axis_hal_linux)
