@@ -77,7 +77,7 @@ struct Runner {
   std::string stats_path;  // --stats-json (empty: stderr for a SIGUSR1 report, nothing at exit)
 };
 
-std::string drive_json(const Backend& b);
+tools_common::Json drive_json(const Backend& b);
 
 // The statistics as JSON: to --stats-json's file, or to stderr when there is none and `or_stderr`.
 void write_stats(const Runner& r, bool or_stderr) {
@@ -234,26 +234,37 @@ void run_realtime(Runner& r, int budget, double duration_s) {
   }
 }
 
-std::string drive_json(const Backend& b) {
-  char buf[1024];
+tools_common::Json drive_json(const Backend& b) {
+  tools_common::Json j;
   if (b.master == nullptr) {
-    std::snprintf(buf, sizeof buf, "{\"kind\": \"sim\", \"delay_ticks\": %d}", b.sim->transport_delay_ticks());
-    return buf;
+    j["kind"] = "sim";
+    j["delay_ticks"] = b.sim->transport_delay_ticks();
+    return j;
   }
   const auto& c = b.master->counters();
   const hal::DriveStatus st = b.master->status();
   const hal::CanCounters bc = b.drive_bus->counters();
-  std::snprintf(buf, sizeof buf,
-                "{\"kind\": \"cia402\", \"node\": %u, \"boot\": \"%s\", \"state\": \"%s\", \"fault\": \"%s\", "
-                "\"error_code\": %u, \"object\": %u, \"abort_code\": %u, \"cia402_state\": \"%s\", "
-                "\"syncs\": %u, \"tpdos\": %u, \"rpdos\": %u, \"feedback_missed\": %u, \"emcys\": %u, "
-                "\"heartbeats\": %u, \"sdo_requests\": %u, \"tx_failed\": %u, "
-                "\"bus_rx_frames\": %u, \"bus_tx_frames\": %u, \"bus_rx_dropped\": %u}",
-                b.master->config().drive_node, hal::cia402::to_string(b.master->boot_phase()), hal::to_string(st.state),
-                hal::to_string(st.fault), st.error_code, st.object, st.abort_code,
-                hal::cia402::to_string(b.master->drive_state()), c.syncs, c.tpdos, c.rpdos, c.feedback_missed, c.emcys,
-                c.heartbeats, c.sdo_requests, c.tx_failed, bc.rx_frames, bc.tx_frames, bc.rx_dropped);
-  return buf;
+  j["kind"] = "cia402";
+  j["node"] = b.master->config().drive_node;
+  j["boot"] = hal::cia402::to_string(b.master->boot_phase());
+  j["state"] = hal::to_string(st.state);
+  j["fault"] = hal::to_string(st.fault);
+  j["error_code"] = st.error_code;
+  j["object"] = st.object;
+  j["abort_code"] = st.abort_code;
+  j["cia402_state"] = hal::cia402::to_string(b.master->drive_state());
+  j["syncs"] = c.syncs;
+  j["tpdos"] = c.tpdos;
+  j["rpdos"] = c.rpdos;
+  j["feedback_missed"] = c.feedback_missed;
+  j["emcys"] = c.emcys;
+  j["heartbeats"] = c.heartbeats;
+  j["sdo_requests"] = c.sdo_requests;
+  j["tx_failed"] = c.tx_failed;
+  j["bus_rx_frames"] = bc.rx_frames;
+  j["bus_tx_frames"] = bc.tx_frames;
+  j["bus_rx_dropped"] = bc.rx_dropped;
+  return j;
 }
 
 }  // namespace

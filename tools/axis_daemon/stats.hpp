@@ -8,6 +8,7 @@
 
 #include "firmware/node/axis_node.hpp"
 #include "hal/can.hpp"
+#include "json_out.hpp"
 #include "tick_invariants.hpp"
 
 namespace axisd {
@@ -39,9 +40,9 @@ class Stats {
   }
 
   // JSON with the figures (docs/performance.md names the fields).
-  // `drive_json` is the drive backend's own object (kind, counters, state).
+  // `drive` is the drive backend's own object (kind, counters, state). One line (nlohmann-json).
   std::string json(const firmware::node::AxisNode& node, const hal::CanCounters& bus, bool lockstep, double period_s,
-                   const std::string& drive_json) const;
+                   const tools_common::Json& drive) const;
 
  private:
   std::uint64_t ticks_ = 0;

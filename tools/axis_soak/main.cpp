@@ -17,6 +17,7 @@
 #include "firmware/node/axis_node.hpp"
 #include "firmware/node/runner.hpp"
 #include "hal/cia402/master.hpp"
+#include "json_out.hpp"
 #include "sim_hal/cia402_drive_node.hpp"
 #include "sim_hal/loopback_can.hpp"
 #include "tick_invariants.hpp"
@@ -295,23 +296,37 @@ int main(int argc, char** argv) {
 
   const double hours = static_cast<double>(fig.ticks) / 3.6e6;
   if (o.json) {
-    std::printf("{\"simulated_hours\": %.4f, \"ticks\": %" PRIu64 ", \"missed_ticks\": 0, \"violations\": %" PRIu64
-                ", \"frames_sent\": %" PRIu64 ", \"garbage_sent\": %" PRIu64 ", \"commands\": %" PRIu64
-                ", \"replies\": %" PRIu64 ", \"unanswered\": %" PRIu64 ", \"lost_frames\": %" PRIu64
-                ", \"largest_command_N\": %.3f, \"axes\": [",
-                hours, fig.ticks, invariants.violations, fig.frames_sent, fig.garbage_sent, fig.commands_sent,
-                fig.replies, fig.unanswered, fig.rx_dropped, invariants.largest_command_N);
+    using tools_common::json_number;
+    tools_common::Json j;
+    j["simulated_hours"] = json_number(hours, 6);
+    j["ticks"] = fig.ticks;
+    j["missed_ticks"] = 0;  // lock-step in process: every period runs every tick
+    j["violations"] = invariants.violations;
+    j["frames_sent"] = fig.frames_sent;
+    j["garbage_sent"] = fig.garbage_sent;
+    j["commands"] = fig.commands_sent;
+    j["replies"] = fig.replies;
+    j["unanswered"] = fig.unanswered;
+    j["lost_frames"] = fig.rx_dropped;
+    j["largest_command_N"] = json_number(invariants.largest_command_N, 6);
+    j["axes"] = tools_common::Json::array();
     for (int k = 0; k < kAxes; ++k) {
       const Axis& a = *xy[k];
-      std::printf(
-          "%s{\"node\": %u, \"moves\": %u, \"writes\": %u, \"writes_refused\": %u, \"faults_injected\": %u, "
-          "\"faults_latched\": %u, \"clear_faults\": %u, \"final_counts\": %d, \"final_target\": %d, "
-          "\"state\": \"%s\"}",
-          k == 0 ? "" : ", ", a.id, a.moves, a.writes, a.writes_refused, a.faults_injected, a.faults_latched,
-          a.recoveries, a.ax.telemetry().position_counts, a.ax.telemetry().target_counts,
-          axis::to_string(a.ax.state()));
+      tools_common::Json x;
+      x["node"] = a.id;
+      x["moves"] = a.moves;
+      x["writes"] = a.writes;
+      x["writes_refused"] = a.writes_refused;
+      x["faults_injected"] = a.faults_injected;
+      x["faults_latched"] = a.faults_latched;
+      x["clear_faults"] = a.recoveries;
+      x["final_counts"] = a.ax.telemetry().position_counts;
+      x["final_target"] = a.ax.telemetry().target_counts;
+      x["state"] = axis::to_string(a.ax.state());
+      j["axes"].push_back(x);
     }
-    std::printf("], \"first_violation\": \"%s\"}\n", invariants.first_violation.c_str());
+    j["first_violation"] = invariants.first_violation;
+    std::puts(tools_common::json_text(j).c_str());
   } else {
     std::printf("simulated time     %.3f h (%" PRIu64 " ticks per axis, lock-step: 0 missed)\n", hours, fig.ticks);
     std::printf("invariant checks   %" PRIu64 " violations%s%s\n", invariants.violations,
