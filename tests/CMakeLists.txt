@@ -45,3 +45,13 @@ target_link_libraries(axis_tests PRIVATE axis_emu_cases)
 # The soak, short (docs/testing.md "Soak"; tools/soak runs 24 simulated hours): 3 simulated minutes.
 add_test(NAME soak_short COMMAND $<TARGET_FILE:axis-soak> --minutes 3 --seed 7)
 set_tests_properties(soak_short PROPERTIES TIMEOUT 120)
+
+# axis-stability on the two-mass plant (docs/stability.md "Any linear plant"): a stiff transmission passes as the
+# rigid plant does (exit 0), the paper's gains with the encoder on a 60 Hz load fail (exit 3, sampled_unstable), a
+# bad plant name is a usage error (exit 2), and the table prints all 16 rows.
+add_test(NAME axis_stability_two_mass COMMAND sh -c "\
+\"$0\" --plant two-mass --resonance-hz 20000 >/dev/null && \
+{ \"$0\" --plant two-mass --resonance-hz 60 --encoder-side load --json | grep -q '\"verdict\":\"sampled_unstable\"'; } && \
+{ \"$0\" --plant two-mass --resonance-hz 60 --encoder-side load >/dev/null; test $? -eq 3; } && \
+{ \"$0\" --plant three-mass 2>/dev/null; test $? -eq 2; } && \
+test \"$(\"$0\" --two-mass-table | grep -c ' Hz |')\" -eq 16" $<TARGET_FILE:axis-stability>)

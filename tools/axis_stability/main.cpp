@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "firmware/axis/params.hpp"
+#include "firmware/stability/linear_plant.hpp"
 #include "firmware/stability/stability.hpp"
 #include "json_out.hpp"
 #include "python_script.hpp"
@@ -58,8 +59,20 @@ void print_help() {
       "  --delay-ticks D        ticks between the tick's command and its effect: 0 in process, 1 over CAN in\n"
       "                         cyclic synchronous mode, 0..%d [default %d]\n"
       "  --min-k2 X             required certified sector [1, k2], >= 1 [default %g]\n"
+      "  --plant P              rigid (Eq. 22: the mass J) or two-mass (motor and load on a compliant transmission,\n"
+      "                         of total mass J; docs/stability.md \"Any linear plant\") [default rigid]\n"
+      "  --resonance-hz F       two-mass: the free-free resonance, Hz, > 0 [default 60]\n"
+      "  --damping-ratio Z      two-mass: its damping ratio, 0..1 [default 0.05]\n"
+      "  --load-fraction R      two-mass: the load's share of J, (0, 1) [default 0.5]\n"
+      "  --encoder-side S       two-mass: motor or load, where the encoder (and the drive's velocity) is\n"
+      "                         [default motor]\n"
+      "  --two-mass-table       instead of one report: the certificate of the given gains on the two-mass plant for\n"
+      "                         resonances 30, 60, 120, 250 Hz x encoder on motor and load x delay 0 and 1 (a\n"
+      "                         markdown table, as docs/compensation.md prints it)\n"
       "  --json                 one JSON object: the inputs, eq7, margin_inf, continuous_stable, sampled_stable,\n"
-      "                         k_limit, k_limit_hz, k2, k2_hz, min_k2, verdict, passes, message (+ check_us)\n"
+      "                         k_limit, k_limit_hz, k2, k2_hz, min_k2, verdict, passes, message, plant (and the\n"
+      "                         two-mass inputs: resonance_hz, damping_ratio, load_fraction, encoder_side) (+ "
+      "check_us)\n"
       "  --plot FILE.png        the Nyquist plots: G(jw) with the circle criterion's disk of [1, inf) (the paper's\n"
       "                         Fig. 8), and the sampled loop L(e^jθ) with the disk of [1, k2]. Needs\n"
       "                         /usr/bin/python3 with matplotlib (tools/plot/nyquist_plot.py)\n"
@@ -80,6 +93,10 @@ void print_help() {
 
 struct Options {
   AxisParams p{};
+  bool two_mass = false;
+  double resonance_hz = 60.0, damping_ratio = 0.05, load_fraction = 0.5;
+  fs::EncoderSide encoder_side = fs::EncoderSide::motor;
+  bool table = false;
   bool json = false;
   bool time = false;
   std::string plot;
@@ -127,6 +144,25 @@ std::string parse(int argc, char** argv, Options& o) {
       {"--delay-ticks", integer(p.stability.delay_ticks)},
       {"--plot", text(o.plot)},
       {"--csv", text(o.csv)},
+      {"--plant",
+       [&o](const std::string& v) {
+         o.two_mass = v == "two-mass";
+         return v == "rigid" || v == "two-mass";
+       }},
+      {"--resonance-hz", [&o](const std::string& v) { return to_double(v, o.resonance_hz) && o.resonance_hz > 0.0; }},
+      {"--damping-ratio",
+       [&o](const std::string& v) {
+         return to_double(v, o.damping_ratio) && o.damping_ratio >= 0.0 && o.damping_ratio <= 1.0;
+       }},
+      {"--load-fraction",
+       [&o](const std::string& v) {
+         return to_double(v, o.load_fraction) && o.load_fraction > 0.0 && o.load_fraction < 1.0;
+       }},
+      {"--encoder-side",
+       [&o](const std::string& v) {
+         o.encoder_side = v == "load" ? fs::EncoderSide::load : fs::EncoderSide::motor;
+         return v == "motor" || v == "load";
+       }},
       {"--velocity-source", [&p](const std::string& v) {
          p.velocity_source =
              v == "drive" ? firmware::axis::VelocitySource::drive : firmware::axis::VelocitySource::encoder_difference;
@@ -134,8 +170,8 @@ std::string parse(int argc, char** argv, Options& o) {
        }}};
   for (int i = 1; i < argc; ++i) {
     std::string name = argv[i], value;
-    if (name == "--json" || name == "--time") {
-      (name == "--json" ? o.json : o.time) = true;
+    if (name == "--json" || name == "--time" || name == "--two-mass-table") {
+      (name == "--json" ? o.json : name == "--time" ? o.time : o.table) = true;
       continue;
     }
     const auto eq = name.find('=');
@@ -152,6 +188,47 @@ std::string parse(int argc, char** argv, Options& o) {
   ranges.stability.check = false;  // the range checks only: the certificate is what we report
   if (const ParamError e = firmware::axis::validate(ranges); e != ParamError::ok) return firmware::axis::to_string(e);
   return {};
+}
+
+// The two-mass plant of the options (total mass, damping and Kt from the parameter set), sampled at the tick rate.
+bool two_mass_polys(const AxisParams& p, double f_hz, double zeta, double share, fs::EncoderSide side,
+                    fs::PlantPolys& out) {
+  const fs::TwoMassParams q =
+      fs::two_mass_from_resonance(p.plant.J_kg, share, f_hz, zeta, p.plant.B_Nspm, p.plant.Kt, side);
+  return fs::sample(fs::two_mass_plant(q), 1.0 / static_cast<double>(p.control_rate_hz), out);
+}
+
+const char* verdict_name(ParamError v) {
+  return v == ParamError::ok                 ? "ok"
+         : v == ParamError::eq7_violated     ? "eq7_violated"
+         : v == ParamError::sampled_unstable ? "sampled_unstable"
+                                             : "sector_too_small";
+}
+
+// The markdown table of --two-mass-table.
+int print_table(const Options& o) {
+  std::printf(
+      "| resonance | encoder | delay | sampled loop at k = 1 | k_limit | certified sector [1, k2] | verdict |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (double f : {30.0, 60.0, 120.0, 250.0}) {
+    for (auto side : {fs::EncoderSide::motor, fs::EncoderSide::load}) {
+      for (int d : {0, 1}) {
+        AxisParams p = o.p;
+        p.stability.delay_ticks = d;
+        fs::PlantPolys polys;
+        if (!two_mass_polys(p, f, o.damping_ratio, o.load_fraction, side, polys)) return 2;
+        const fs::StabilityReport r = fs::analyse(fs::loop_model(p), polys, static_cast<double>(p.stability.min_k2));
+        char kl[32] = "-", k2[32] = "-";
+        if (r.sampled_stable) {
+          std::snprintf(kl, sizeof kl, "%.3g (%.0f Hz)", r.k_limit, r.k_limit_hz);
+          std::snprintf(k2, sizeof k2, "[1, %.3g]", r.k2);
+        }
+        std::printf("| %g Hz | %s | %d | %s | %s | %s | %s |\n", f, side == fs::EncoderSide::motor ? "motor" : "load",
+                    d, r.sampled_stable ? "stable" : "**unstable**", kl, k2, verdict_name(r.verdict));
+      }
+    }
+  }
+  return 0;
 }
 
 // A figure for the plot script's arguments ("null" for inf and NaN, which it reads as absent).
@@ -177,7 +254,7 @@ double check_cost_us(const AxisParams& p) {
 }
 
 // Numbers to 6 significant digits (as printed before the move to nlohmann-json); null for inf and NaN.
-void print_json(const fs::StabilityReport& r, const char* message, double cost_us) {
+void print_json(const Options& o, const fs::StabilityReport& r, const char* message, double cost_us) {
   using tools_common::json_number;
   const fs::LoopModel& m = r.model;
   tools_common::Json j{{"Kp", json_number(m.Kp, 6)},
@@ -198,18 +275,22 @@ void print_json(const fs::StabilityReport& r, const char* message, double cost_u
                        {"k2", json_number(r.k2, 6)},
                        {"k2_hz", json_number(r.k2_hz, 6)},
                        {"min_k2", json_number(r.min_k2, 6)},
-                       {"verdict", r.verdict == ParamError::ok                 ? "ok"
-                                   : r.verdict == ParamError::eq7_violated     ? "eq7_violated"
-                                   : r.verdict == ParamError::sampled_unstable ? "sampled_unstable"
-                                                                               : "sector_too_small"},
+                       {"verdict", verdict_name(r.verdict)},
                        {"passes", r.verdict == ParamError::ok},
                        {"message", message}};
+  j["plant"] = o.two_mass ? "two-mass" : "rigid";
+  if (o.two_mass) {
+    j["resonance_hz"] = json_number(o.resonance_hz, 6);
+    j["damping_ratio"] = json_number(o.damping_ratio, 6);
+    j["load_fraction"] = json_number(o.load_fraction, 6);
+    j["encoder_side"] = o.encoder_side == fs::EncoderSide::motor ? "motor" : "load";
+  }
   if (cost_us > 0.0) j["check_us"] = json_number(cost_us, 6);
   std::printf("%s\n", tools_common::json_text(j).c_str());
 }
 
 // The curve points: G(jw) over w (log-spaced), and L(e^jθ) over θ in (0, pi] as f = θ/(2*pi*T).
-bool write_csv(const std::string& path, const fs::StabilityReport& r) {
+bool write_csv(const std::string& path, const fs::StabilityReport& r, const fs::PlantPolys* plant) {
   std::ofstream f(path);
   f << "kind,x,re,im\n";
   char b[128];
@@ -219,7 +300,7 @@ bool write_csv(const std::string& path, const fs::StabilityReport& r) {
     std::snprintf(b, sizeof b, "continuous,%.9g,%.9g,%.9g\n", w, g.real(), g.imag());
     f << b;
   }
-  const fs::SampledLoop s = fs::discretise(r.model);
+  const fs::SampledLoop s = plant != nullptr ? fs::discretise(r.model, *plant) : fs::discretise(r.model);
   for (int i = 0; i <= 3000; ++i) {
     const double t = i < 1000 ? 1e-5 * std::pow(1e4, i / 1000.0) : 0.1 + (std::numbers::pi - 0.1) * (i - 1000) / 2000.0;
     const auto l = fs::loop_response(s, t);
@@ -230,13 +311,13 @@ bool write_csv(const std::string& path, const fs::StabilityReport& r) {
   return static_cast<bool>(f);
 }
 
-int plot(const std::string& png, std::string csv, const fs::StabilityReport& r) {
+int plot(const std::string& png, std::string csv, const fs::StabilityReport& r, const fs::PlantPolys* plant) {
   if (csv.empty()) {
     csv = png;
     if (csv.size() > 4 && csv.substr(csv.size() - 4) == ".png") csv.resize(csv.size() - 4);
     csv += ".csv";
   }
-  if (!write_csv(csv, r)) {
+  if (!write_csv(csv, r, plant)) {
     std::fprintf(stderr, "axis-stability: cannot write %s\n", csv.c_str());
     return 1;
   }
@@ -264,18 +345,32 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "axis-stability: %s\n", err.c_str());
     return 2;
   }
-  const fs::StabilityReport r = fs::analyse(o.p);
+  if (o.table) return print_table(o);
+  fs::PlantPolys polys;
+  if (o.two_mass && !two_mass_polys(o.p, o.resonance_hz, o.damping_ratio, o.load_fraction, o.encoder_side, polys)) {
+    std::fprintf(stderr, "axis-stability: the two-mass plant cannot be sampled at this rate\n");
+    return 2;
+  }
+  const fs::StabilityReport r = o.two_mass
+                                    ? fs::analyse(fs::loop_model(o.p), polys, static_cast<double>(o.p.stability.min_k2))
+                                    : fs::analyse(o.p);
   char text[1024];
   fs::format(r, text, sizeof text);
   const double cost = o.time ? check_cost_us(o.p) : 0.0;
   if (o.json) {
-    print_json(r, r.verdict == ParamError::ok ? "" : firmware::axis::to_string(r.verdict), cost);
+    print_json(o, r, r.verdict == ParamError::ok ? "" : firmware::axis::to_string(r.verdict), cost);
   } else {
+    if (o.two_mass) {
+      std::printf(
+          "plant: two-mass, total J = %g kg, load share %g, resonance %g Hz, damping ratio %g, encoder on the %s\n",
+          static_cast<double>(o.p.plant.J_kg), o.load_fraction, o.resonance_hz, o.damping_ratio,
+          o.encoder_side == fs::EncoderSide::motor ? "motor" : "load");
+    }
     std::fputs(text, stdout);
     if (o.time) std::printf("check cost: %.1f us per validate() (host, best of 10 batches of 200)\n", cost);
   }
   if (!o.plot.empty()) {
-    if (plot(o.plot, o.csv, r) != 0) return 1;
+    if (plot(o.plot, o.csv, r, o.two_mass ? &polys : nullptr) != 0) return 1;
     if (!o.json) std::printf("plot: %s\n", o.plot.c_str());
   }
   return r.verdict == ParamError::ok ? 0 : 3;
