@@ -1059,3 +1059,27 @@ TEST_CASE("cia402 drive node: a PDO refuses a restricted COB-ID", "[cia402][fuzz
   CHECK(rig.write_code(tpdo1, 1, co::kCobIdInvalid | co::tpdo_id(1, kNode), 4) == 0);
   CHECK(rig.write_code(tpdo1, 1, 0x1C0U, 4) == 0);
 }
+
+TEST_CASE("drive node: the two-mass plant model with the encoder on the load", "[sim-drive][state-space]") {
+  Cia402DriveConfig c;
+  c.plant_model.model = sim_hal::PlantModel::two_mass;
+  c.plant_model.encoder_side = sim_hal::EncoderSide::load;
+  Rig r(c);
+  REQUIRE(r.node.axis_plant() != nullptr);
+  r.enable_cst();
+  r.rpdo(ds::kCwEnableOperation, 2000);  // 20 N on the motor: both contacts break away
+  for (int i = 0; i < 50; ++i) r.sync();
+  const sim_hal::PlantState s = r.node.sensed_state();
+  CHECK(s.x_m > 1e-4);
+  CHECK(s.x_m == r.node.axis_plant()->sensed().x_m);
+  CHECK(r.node.position_counts() == sim_hal::encoder_counts(s.x_m, 1e-6));
+  CHECK(r.node.plant().state().x_m == 0.0);  // the rigid plant stays idle
+  // Quick stop brakes on the motor's velocity (dissipative whatever the spring does): the load ends stuck. The motor
+  // does not: the load holds the wound spring at ~7 N, above the motor's 2.6 N break-away, and the near-rest rule
+  // (0.9 x break-away, sized for a rigid axis) makes it chatter at a fraction of the Stribeck velocity, so options
+  // 1..4 never see the axis at rest. Measured here, not fixed: the drive's braking law is not part of this change.
+  r.rpdo(ds::kCwQuickStop, 0);
+  for (int i = 0; i < 400; ++i) r.sync();
+  CHECK(r.node.sensed_state().motion == sim_hal::Motion::stuck);
+  CHECK(std::abs(r.node.axis_plant()->motor().v_mps) < 1e-3);
+}

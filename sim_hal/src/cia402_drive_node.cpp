@@ -94,7 +94,10 @@ const char* to_string(ModeRefusal m) noexcept {
 }
 
 Cia402DriveNode::Cia402DriveNode(hal::CanBus& bus, const Cia402DriveConfig& config) noexcept
-    : bus_(bus), config_(config), plant_(config.plant) {
+    : bus_(bus),
+      config_(config),
+      plant_(config.plant),
+      model_(is_plain_rigid(config.plant_model) ? nullptr : make_axis_plant(config.plant, config.plant_model)) {
   if (!co::valid_node(config_.node_id)) config_.node_id = 1;
   if (config_.period_us == 0) config_.period_us = 1000;
   if (config_.max_sync_gap_periods == 0) config_.max_sync_gap_periods = 1;
@@ -102,7 +105,7 @@ Cia402DriveNode::Cia402DriveNode(hal::CanBus& bus, const Cia402DriveConfig& conf
   if (config_.serial == 0) config_.serial = config_.node_id;
   reset_communication_objects();
   reset_application_objects();
-  plant_.reset(config_.initial_position_m);
+  plant_reset(config_.initial_position_m);
 }
 
 // ---- Power, NMT -------------------------------------------------------------------------------------------------
@@ -111,7 +114,7 @@ void Cia402DriveNode::power_on() noexcept {
   powered_ = true;
   reset_communication_objects();
   reset_application_objects();
-  plant_.reset(config_.initial_position_m);
+  plant_reset(config_.initial_position_m);
   now_us_ = 0;
   last_sync_us_ = 0;
   synced_once_ = false;
@@ -122,7 +125,7 @@ void Cia402DriveNode::power_on() noexcept {
 
 void Cia402DriveNode::set_position_m(double x_m) noexcept {
   config_.initial_position_m = x_m;
-  plant_.reset(x_m);
+  plant_reset(x_m);
 }
 
 void Cia402DriveNode::reset_communication_objects() noexcept {
@@ -392,7 +395,7 @@ void Cia402DriveNode::step_state(std::uint16_t cw) noexcept {
     send_emcy(0x0000);  // error reset
   }
   if (next == ds::State::quick_stop_active && before != ds::State::quick_stop_active) {
-    const double v = plant_.state().v_mps;
+    const double v = model_ ? model_->motor().v_mps : plant_.state().v_mps;  // the drive brakes on its motor
     quick_stop_direction_ = v > 0.0 ? 1 : (v < 0.0 ? -1 : 0);
     if (quick_stop_option_ == 0) next = ds::State::switch_on_disabled;  // coast: power stage off at once
   }
@@ -427,38 +430,54 @@ void Cia402DriveNode::advance_plant(double dt_s) noexcept {
     }
     torque_actual_ = static_cast<std::int16_t>(t);
     applied_force_N_ = sign * static_cast<double>(ds::permille_to_force_N(torque_actual_, rated_torque_));
-    if (dt_s > 0.0) plant_.advance(command(applied_force_N_), dt_s);
+    if (dt_s > 0.0) plant_advance(command(applied_force_N_), dt_s);
     return;
   }
   if (state_ == ds::State::quick_stop_active) {
     const double fmax = static_cast<double>(ds::permille_to_force_N(static_cast<std::int16_t>(limit), rated_torque_));
-    const double j = config_.plant.J_kg;
+    const double j = model_ ? model_->total_mass_kg() : config_.plant.J_kg;
     const int steps = std::clamp(static_cast<int>(std::ceil(dt_s / kQuickStopSubstepS - 1e-9)), 1, 100000);
     const double h = dt_s / steps;
     double impulse = 0.0;
     for (int i = 0; i < steps && dt_s > 0.0; ++i) {
-      const double v = plant_.state().v_mps;
+      const double v = model_ ? model_->motor().v_mps : plant_.state().v_mps;
       double f = 0.0;
       if (v * quick_stop_direction_ > 0.0) {
         // Full braking force while it cannot stop the motion within this sub-step; near rest a force below the
         // break-away force, so that the motion ends stuck instead of reversing.
-        const double friction = plant_.sliding_friction_N(quick_stop_direction_, std::abs(v));
-        f = (fmax + friction) * h / j < std::abs(v) ? fmax
-                                                    : std::min(fmax, 0.9 * plant_.breakaway_N(-quick_stop_direction_));
+        const double friction = model_ ? model_->sliding_friction_N(quick_stop_direction_, std::abs(v))
+                                       : plant_.sliding_friction_N(quick_stop_direction_, std::abs(v));
+        const double breakaway =
+            model_ ? model_->breakaway_N(-quick_stop_direction_) : plant_.breakaway_N(-quick_stop_direction_);
+        f = (fmax + friction) * h / j < std::abs(v) ? fmax : std::min(fmax, 0.9 * breakaway);
         f *= -quick_stop_direction_;
       }
-      plant_.advance(command(f), h);
+      plant_advance(command(f), h);
       impulse += f * h;
     }
     applied_force_N_ = dt_s > 0.0 ? impulse / dt_s : 0.0;
     const double permille = rated_torque_ > 0 ? sign * applied_force_N_ * 1e6 / rated_torque_ : 0.0;
     torque_actual_ = static_cast<std::int16_t>(std::clamp(std::round(permille), -32767.0, 32767.0));
-    if (plant_.state().motion == Motion::stuck && quick_stop_option_ >= 1 && quick_stop_option_ <= 4) {
+    const bool at_rest = model_ ? model_->at_rest() : plant_.state().motion == Motion::stuck;
+    if (at_rest && quick_stop_option_ >= 1 && quick_stop_option_ <= 4) {
       state_ = ds::State::switch_on_disabled;
     }
     return;
   }
-  if (dt_s > 0.0) plant_.advance(0.0, dt_s);
+  if (dt_s > 0.0) plant_advance(0.0, dt_s);
+}
+
+void Cia402DriveNode::plant_advance(double command, double dt_s) noexcept {
+  if (model_) {
+    model_->advance(command, dt_s);
+  } else {
+    plant_.advance(command, dt_s);
+  }
+}
+
+void Cia402DriveNode::plant_reset(double x_m) noexcept {
+  plant_.reset(x_m);
+  if (model_) model_->reset(x_m);
 }
 
 // ---- PDOs -------------------------------------------------------------------------------------------------------
@@ -875,12 +894,12 @@ std::uint16_t Cia402DriveNode::statusword() const noexcept {
 }
 
 std::int32_t Cia402DriveNode::position_counts() const noexcept {
-  const std::int32_t c = encoder_counts(plant_.state().x_m, config_.metres_per_count);
+  const std::int32_t c = encoder_counts(sensed_state().x_m, config_.metres_per_count);
   return (polarity_ & ds::kPolarityPosition) != 0 ? negate_saturated(c) : c;
 }
 
 std::int32_t Cia402DriveNode::velocity_counts_per_s() const noexcept {
-  const double v = std::nearbyint(plant_.state().v_mps / config_.metres_per_count);
+  const double v = std::nearbyint(sensed_state().v_mps / config_.metres_per_count);
   std::int32_t c = 0;
   if (!(v > -2147483648.0)) {
     c = INT32_MIN;

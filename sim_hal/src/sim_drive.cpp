@@ -15,11 +15,14 @@ std::int32_t encoder_counts(double x_m, double metres_per_count) noexcept {
 }
 
 SimDrive::SimDrive(Plant& plant, const SimDriveParams& params) noexcept
-    : plant_(plant), params_(params), delay_(std::clamp(params.delay_ticks, 0, SimDriveParams::kMaxDelayTicks)) {}
+    : plant_(&plant), params_(params), delay_(std::clamp(params.delay_ticks, 0, SimDriveParams::kMaxDelayTicks)) {}
+
+SimDrive::SimDrive(AxisPlant& plant, const SimDriveParams& params) noexcept
+    : model_(&plant), params_(params), delay_(std::clamp(params.delay_ticks, 0, SimDriveParams::kMaxDelayTicks)) {}
 
 hal::Feedback SimDrive::read_feedback() noexcept {
   hal::Feedback fb;
-  const PlantState& s = plant_.state();
+  const PlantState s = sensed();
   fb.position_counts = encoder_counts(s.x_m, params_.metres_per_count);
   fb.velocity_valid = params_.report_velocity;
   fb.velocity_mps = params_.report_velocity ? static_cast<float>(s.v_mps) : 0.0F;
@@ -48,7 +51,11 @@ void SimDrive::advance(double dt_s) {
     ring_[h] = command_;
     head_ = head_ + 1 == delay_ ? 0 : head_ + 1;
   }
-  plant_.advance(applied_, dt_s);
+  if (plant_ != nullptr) {
+    plant_->advance(applied_, dt_s);
+  } else {
+    model_->advance(applied_, dt_s);
+  }
 }
 
 }  // namespace sim_hal

@@ -30,7 +30,9 @@
 #include "hal/can.hpp"
 #include "hal/canopen/canopen.hpp"
 #include "hal/cia402/cia402.hpp"
+#include "sim_hal/axis_plant.hpp"
 #include "sim_hal/plant.hpp"
+#include "sim_hal/plant_model.hpp"
 
 namespace sim_hal {
 
@@ -64,6 +66,10 @@ struct Cia402DriveConfig {
   bool watch_sync = true;
   std::uint32_t max_sync_gap_periods = 4;  // TimeBase::caller: the plant's step per SYNC is clamped to this
   PlantParams plant{};
+  // The plant's model beyond PlantParams (plant_model.hpp); the default is today's rigid plant, run as before. Checked
+  // with validate() first: parameters it refuses leave the node on the rigid plant, as does a build without the
+  // state-space plants (the emulator image). The position and velocity objects read the encoder's side.
+  PlantModelParams plant_model{};
   double metres_per_count = 1e-6;  // 0x6064 = round(x / metres_per_count); 0x606C = round(v / metres_per_count)
   double initial_position_m = 0.0;
   // Power-on values of objects the master may change.
@@ -180,7 +186,12 @@ class Cia402DriveNode {
   [[nodiscard]] std::int32_t velocity_counts_per_s() const noexcept;  // 0x606C now
   [[nodiscard]] const SyncSample& last_sync() const noexcept { return last_sync_; }
   [[nodiscard]] const DriveNodeCounters& counters() const noexcept { return counters_; }
+  // The rigid plant: the one that moves when plant_model is the default, idle otherwise (see axis_plant()).
   [[nodiscard]] const Plant& plant() const noexcept { return plant_; }
+  // The plant_model's plant, null while the rigid Plant runs.
+  [[nodiscard]] const AxisPlant* axis_plant() const noexcept { return model_.get(); }
+  // What the encoder reads of whichever plant runs.
+  [[nodiscard]] PlantState sensed_state() const noexcept { return model_ ? model_->sensed() : plant_.state(); }
   [[nodiscard]] const Cia402DriveConfig& config() const noexcept { return config_; }
   [[nodiscard]] std::uint64_t now_us() const noexcept { return now_us_; }
   [[nodiscard]] bool sdo_silent() const noexcept { return sdo_silent_; }
@@ -236,6 +247,8 @@ class Cia402DriveNode {
   void step_state(std::uint16_t cw) noexcept;
   void enter_fault(std::uint16_t code) noexcept;
   void advance_plant(double dt_s) noexcept;
+  void plant_advance(double command, double dt_s) noexcept;
+  void plant_reset(double x_m) noexcept;
   void send_tpdo(int k) noexcept;
   void send_tpdo_frame(const hal::CanFrame& f) noexcept;
   void release_delayed() noexcept;
@@ -258,6 +271,7 @@ class Cia402DriveNode {
   hal::CanBus& bus_;
   Cia402DriveConfig config_;
   Plant plant_;
+  AxisPlantPtr model_;
 
   // Communication.
   hal::canopen::NmtState nmt_ = hal::canopen::NmtState::pre_operational;

@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "hal/drive.hpp"
+#include "sim_hal/axis_plant.hpp"
 #include "sim_hal/plant.hpp"
 
 namespace sim_hal {
@@ -36,7 +37,11 @@ struct SimDriveParams {
 
 class SimDrive final : public hal::Drive {
  public:
+  // On today's rigid Plant (called directly: the results of before, bit for bit).
   SimDrive(Plant& plant, const SimDriveParams& params) noexcept;
+  // On any plant model (make_axis_plant(), or SimAxis in sim_axis.hpp which owns both); the encoder reads the
+  // plant's sensed() side.
+  SimDrive(AxisPlant& plant, const SimDriveParams& params) noexcept;
 
   hal::Feedback read_feedback() noexcept override;
   void command_torque(float command) noexcept override;
@@ -49,10 +54,15 @@ class SimDrive final : public hal::Drive {
   [[nodiscard]] double command() const noexcept { return command_; }
   // The command that acted over the last advance() (0 before the first): command() of delay_ticks periods before.
   [[nodiscard]] double applied_command() const noexcept { return applied_; }
-  [[nodiscard]] const Plant& plant() const noexcept { return plant_; }
+  // The rigid Plant of the first constructor (only for a drive made on one: null otherwise).
+  [[nodiscard]] const Plant* rigid_plant() const noexcept { return plant_; }
+  [[nodiscard]] const Plant& plant() const noexcept { return *plant_; }
+  // What the encoder reads, whichever plant it is.
+  [[nodiscard]] PlantState sensed() const noexcept { return plant_ != nullptr ? plant_->state() : model_->sensed(); }
 
  private:
-  Plant& plant_;
+  Plant* plant_ = nullptr;  // exactly one of the two is set
+  AxisPlant* model_ = nullptr;
   SimDriveParams params_;
   int delay_ = 0;
   double command_ = 0.0;
