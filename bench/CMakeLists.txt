@@ -3,6 +3,8 @@ add_executable(tick-cost tick_cost.cpp)
 target_link_libraries(tick-cost PRIVATE axis_firmware)
 add_executable(sim-throughput sim_throughput.cpp)
 target_link_libraries(sim-throughput PRIVATE axis_sim_lib)
+add_executable(plant-bench plant_bench.cpp)
+target_link_libraries(plant-bench PRIVATE axis_sim_hal)
 
 # Google Benchmark (Debian's libbenchmark-dev) for wall-clock ns per tick; optional: the instruction counts above
 # do not need it.
