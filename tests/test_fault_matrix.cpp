@@ -427,12 +427,12 @@ TEST_CASE("fault matrix: a frozen encoder during identification ends with the ra
   REQUIRE(r.ax.start_identification(cfg));
   r.period();
   r.drive.set_encoder_frozen(true);
-  const double x0_m = r.drive.plant_state().x_m;
+  const double x0_m = r.drive.sensed_state().x_m;
   double travel_m = 0.0, largest_N = 0.0;
   int ticks = 0;
   for (; ticks < 20000 && r.ax.state() == axis::AxisState::identifying; ++ticks) {
     r.period();
-    travel_m = std::max(travel_m, std::fabs(r.drive.plant_state().x_m - x0_m));
+    travel_m = std::max(travel_m, std::fabs(r.drive.sensed_state().x_m - x0_m));
     largest_N = std::max(largest_N, std::fabs(static_cast<double>(r.ax.telemetry().law.u_c)));
   }
   // The identification first waits for rest (rest_time_s), then ramps from 0.
