@@ -63,7 +63,8 @@ void print_help() {
       "                         of total mass J; docs/stability.md \"Any linear plant\") [default rigid]\n"
       "  --resonance-hz F       two-mass: the free-free resonance, Hz, > 0 [default 60]\n"
       "  --damping-ratio Z      two-mass: its damping ratio, 0..1 [default 0.05]\n"
-      "  --load-fraction R      two-mass: the load's share of J, (0, 1) [default 0.5]\n"
+      "  --load-fraction R      two-mass: the load's share of J, (0, 1) [default 0.8: the simulator's two-mass\n"
+      "                         default, 20 %% motor, 80 %% load]\n"
       "  --encoder-side S       two-mass: motor or load, where the encoder (and the drive's velocity) is\n"
       "                         [default motor]\n"
       "  --two-mass-table       instead of one report: the certificate of the given gains on the two-mass plant for\n"
@@ -94,7 +95,7 @@ void print_help() {
 struct Options {
   AxisParams p{};
   bool two_mass = false;
-  double resonance_hz = 60.0, damping_ratio = 0.05, load_fraction = 0.5;
+  double resonance_hz = 60.0, damping_ratio = 0.05, load_fraction = 0.8;  // sim_hal::TwoMassParams' split
   fs::EncoderSide encoder_side = fs::EncoderSide::motor;
   bool table = false;
   bool json = false;
