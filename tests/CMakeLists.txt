@@ -55,3 +55,10 @@ add_test(NAME axis_stability_two_mass COMMAND sh -c "\
 { \"$0\" --plant two-mass --resonance-hz 60 --encoder-side load >/dev/null; test $? -eq 3; } && \
 { \"$0\" --plant three-mass 2>/dev/null; test $? -eq 2; } && \
 test \"$(\"$0\" --two-mass-table | grep -c ' Hz |')\" -eq 16" $<TARGET_FILE:axis-stability>)
+
+# sim-drive takes axis-sim's plant-model parameters (8/10): listed in --help, checked (a bad value is exit 1 with its
+# message, before any CAN interface is opened).
+add_test(NAME sim_drive_plant_options COMMAND sh -c "\
+\"$0\" --help | grep -q -- '--resonance-hz' && \
+{ \"$0\" --plant two-mass --encoder-side nope 2>&1 | grep -q 'encoder-side must be motor or load'; } && \
+{ \"$0\" --plant two-mass --encoder-side nope 2>/dev/null; test $? -eq 1; }" $<TARGET_FILE:sim-drive>)

@@ -135,3 +135,56 @@ TEST_CASE("options: a delay-ticks outside [0, 8] is refused by check", "[options
   REQUIRE(parse({"--delay-ticks", "1"}, o) == "");
   CHECK(check(o.cfg).find("delay-ticks") == std::string::npos);
 }
+
+TEST_CASE("options: the plant model, its split and the disturbances (8/10)", "[options][plant]") {
+  Options o;
+  REQUIRE(parse({"--plant", "two-mass", "--motor-share", "0.25", "--resonance-hz", "120", "--damping-ratio", "0.1",
+                 "--encoder-side", "load", "--cogging", "0.5", "--torque-noise", "0.2", "--load-step", "3",
+                 "--disturbance-seed", "42"},
+                o) == "");
+  const sim_hal::PlantModelParams m = plant_model(o.cfg);
+  CHECK(m.model == sim_hal::PlantModel::two_mass);
+  CHECK(m.encoder_side == sim_hal::EncoderSide::load);
+  CHECK(m.two_mass.Jm_kg == Approx(0.5));  // 0.25 of J = 2 kg
+  CHECK(m.two_mass.Jl_kg == Approx(1.5));
+  CHECK(m.two_mass.Bm_Nspm + m.two_mass.Bl_Nspm == Approx(o.cfg.plant.B_Nspm));
+  CHECK(m.two_mass.motor_friction.fs_pos_N + m.two_mass.load_friction.fs_pos_N == Approx(13.0));
+  CHECK(m.two_mass.motor_friction.fc_neg_N + m.two_mass.load_friction.fc_neg_N == Approx(10.0));
+  CHECK(m.two_mass.resonance_Hz == 120.0);
+  CHECK(m.two_mass.damping_ratio == 0.1);
+  CHECK(m.disturbances.cogging_N == 0.5);
+  CHECK(m.disturbances.torque_noise_N == 0.2);
+  CHECK(m.disturbances.load_step_N == 3.0);
+  CHECK(m.disturbances.seed == 42);
+  CHECK(check(o.cfg).empty());
+
+  // The default is today's rigid plant, exactly (sim_hal runs the same Plant).
+  CHECK(sim_hal::is_plain_rigid(plant_model(SimConfig{})));
+  // Refused with the parameter's name.
+  Options bad;
+  REQUIRE(parse({"--plant", "three-mass"}, bad) == "");
+  CHECK(check(bad.cfg).find("plant") != std::string::npos);
+  Options bad2;
+  REQUIRE(parse({"--plant", "two-mass", "--damping-ratio", "1.5"}, bad2) == "");
+  CHECK_FALSE(check(bad2.cfg).empty());
+  Options bad3;
+  REQUIRE(parse({"--encoder-side", "middle"}, bad3) == "");
+  CHECK(check(bad3.cfg).find("encoder-side") != std::string::npos);
+}
+
+TEST_CASE("options: a stiff two-mass plant settles as the rigid one does", "[options][plant]") {
+  SimConfig rigid;
+  rigid.compensator = "proposed-sampled";
+  rigid.step_m = 1e-3;
+  SimConfig stiff = rigid;
+  stiff.plant_model = "two-mass";
+  stiff.resonance_hz = 1000.0;  // far above the loop (~20 Hz), within the internal step's limit
+  stiff.damping_ratio = 0.2;
+  const Metrics a = run_case(rigid), b = run_case(stiff);
+  INFO("rigid final " << a.final_error_m << " stiff final " << b.final_error_m);
+  CHECK(std::fabs(b.final_error_m) <= 1e-6);
+  CHECK_FALSE(b.limit_cycle);
+  REQUIRE(a.settling_time_1count_s.has_value());
+  REQUIRE(b.settling_time_1count_s.has_value());
+  CHECK(*b.settling_time_1count_s == Approx(*a.settling_time_1count_s).margin(0.05));
+}

@@ -1,6 +1,7 @@
 #include "options.hpp"
 
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -110,6 +111,37 @@ const std::vector<Param>& table() {
              [](SimConfig& c) { return V{&c.plant.friction.time_period_s}; }),
       numref("sim-step", "s", "largest integration step of the plant (results do not depend on it)",
              [](SimConfig& c) { return V{&c.plant.max_step_s}; }),
+      // The plant model (8/10): rigid or two-mass, and what a real axis adds.
+      word("plant", "", "rigid (Eq. 22) | two-mass (motor and load on a compliant transmission)",
+           &SimConfig::plant_model),
+      num("motor-share", "1", "two-mass: the motor's share of J, B and the friction (the load has the rest)",
+          {&SimConfig::motor_share}),
+      num("resonance-hz", "Hz", "two-mass: the transmission's free-free resonance", {&SimConfig::resonance_hz}),
+      num("damping-ratio", "1", "two-mass: its damping ratio, [0, 1)", {&SimConfig::damping_ratio}),
+      word("encoder-side", "", "two-mass: motor | load, the mass the encoder reads", &SimConfig::encoder_side),
+      numref("cogging", "N", "cogging force amplitude on the motor, position-periodic (0: none)",
+             [](SimConfig& c) { return V{&c.disturbances.cogging_N}; }),
+      numref("cogging-period", "m", "period of the cogging force",
+             [](SimConfig& c) { return V{&c.disturbances.cogging_period_m}; }),
+      numref("torque-noise", "N", "the drive's force noise, Gaussian standard deviation per tick (0: none)",
+             [](SimConfig& c) { return V{&c.disturbances.torque_noise_N}; }),
+      numref("load-step", "N", "a step of force on the load (0: none)",
+             [](SimConfig& c) { return V{&c.disturbances.load_step_N}; }),
+      numref("load-step-time", "s", "when the load's force step starts",
+             [](SimConfig& c) { return V{&c.disturbances.load_step_time_s}; }),
+      numref("load-random", "N", "a random force on the load, standard deviation (0: none)",
+             [](SimConfig& c) { return V{&c.disturbances.load_random_N}; }),
+      numref("load-random-bandwidth", "Hz", "bandwidth of the random load force (first order)",
+             [](SimConfig& c) { return V{&c.disturbances.load_random_bandwidth_Hz}; }),
+      Param{"disturbance-seed", "", "seed of the torque noise and the random load force",
+            [](SimConfig& c, const std::string& v) -> std::string {
+              std::uint64_t x = 0;
+              auto r = std::from_chars(v.data(), v.data() + v.size(), x);
+              if (r.ec != std::errc{} || r.ptr != v.data() + v.size()) return "not an integer: '" + v + "'";
+              c.disturbances.seed = x;
+              return {};
+            },
+            [](const SimConfig& c) { return std::to_string(c.disturbances.seed); }},
       // Sensor and drive.
       word("sensor", "", "encoder (counts, velocity estimated from them) | ideal (true position and velocity)",
            &SimConfig::sensor),

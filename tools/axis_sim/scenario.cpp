@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "firmware/axis/axis.hpp"
+#include "sim_hal/sim_axis.hpp"
 #include "sim_hal/sim_drive.hpp"
 
 namespace axis_sim {
@@ -17,13 +18,19 @@ Metrics run_with(const SimConfig& cfg, Series* series) {
 
   sim_hal::PlantParams pp = cfg.plant;
   pp.friction_enabled = pp.friction_enabled && !exact;  // the exact-compensation oracle: no net friction
-  sim_hal::Plant plant(pp);
   sim_hal::SimDriveParams dp;
   dp.metres_per_count = ideal ? cfg.ideal_resolution_m : cfg.encoder_resolution_m;
   dp.torque_limit = cfg.torque_limit;
   dp.report_velocity = ideal;
   dp.delay_ticks = cfg.drive_delay_ticks;
-  sim_hal::SimDrive drive(plant, dp);
+  // The default (rigid, no disturbance) runs today's Plant, bit for bit; the others sim_hal's state-space plants.
+  sim_hal::SimAxis sim(pp, plant_model(cfg), dp);
+  sim_hal::SimDrive& drive = sim.drive();
+  // The friction the exact oracle cancels, for the report: the rigid plant's, or the contacts' sum.
+  auto sliding = [&sim](int d, double speed) {
+    return sim.rigid_plant() != nullptr ? sim.rigid_plant()->sliding_friction_N(d, speed)
+                                        : sim.axis_plant()->sliding_friction_N(d, speed);
+  };
 
   firmware::axis::BasicAxis<Numeric> axis(drive);
   if (axis.configure(to_axis_params(cfg)) != firmware::axis::ParamError::ok) {
@@ -43,7 +50,7 @@ Metrics run_with(const SimConfig& cfg, Series* series) {
   if (series) *series = {};
   // n + 1 samples: tick k at t_k = k*dt, the plant then advances to t_{k+1}; the last tick is only observed.
   for (std::size_t k = 0; k <= n; ++k) {
-    const sim_hal::PlantState& s = plant.state();
+    const sim_hal::PlantState s = sim.sensed();
     const double tk = static_cast<double>(k) * dt;
     t.push_back(tk);
     y.push_back(s.x_m);
@@ -54,7 +61,7 @@ Metrics run_with(const SimConfig& cfg, Series* series) {
       double uf = law.u_f;
       if (exact) {  // report the friction the oracle cancels: sgn(v)*F(|v|), 0 at rest
         const int d = s.v_mps > 0.0 ? 1 : (s.v_mps < 0.0 ? -1 : 0);
-        uf = d == 0 ? 0.0 : d * plant.sliding_friction_N(d, std::fabs(s.v_mps));
+        uf = d == 0 ? 0.0 : d * sliding(d, std::fabs(s.v_mps));
       }
       series->t.push_back(tk);
       series->y.push_back(s.x_m);

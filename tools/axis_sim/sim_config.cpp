@@ -13,6 +13,29 @@ bool finite_in(double x, double lo, double hi) { return std::isfinite(x) && x >=
 
 }  // namespace
 
+sim_hal::PlantModelParams plant_model(const SimConfig& c) {
+  sim_hal::PlantModelParams m;
+  m.model = c.plant_model == "two-mass" ? sim_hal::PlantModel::two_mass : sim_hal::PlantModel::rigid;
+  m.encoder_side = c.encoder_side == "load" ? sim_hal::EncoderSide::load : sim_hal::EncoderSide::motor;
+  m.disturbances = c.disturbances;
+  auto& t = m.two_mass;
+  const double a = c.motor_share, b = 1.0 - c.motor_share;
+  t.Jm_kg = c.plant.J_kg * a;
+  t.Jl_kg = c.plant.J_kg * b;
+  t.Bm_Nspm = c.plant.B_Nspm * a;
+  t.Bl_Nspm = c.plant.B_Nspm * b;
+  t.resonance_Hz = c.resonance_hz;
+  t.damping_ratio = c.damping_ratio;
+  auto split = [](const sim_hal::FrictionParams& f, double k) {
+    sim_hal::FrictionParams g = f;
+    g.fs_pos_N *= k, g.fs_neg_N *= k, g.fc_pos_N *= k, g.fc_neg_N *= k;
+    return g;
+  };
+  t.motor_friction = split(c.plant.friction, a);
+  t.load_friction = split(c.plant.friction, b);
+  return m;
+}
+
 std::string check(const SimConfig& c) {
   const auto& p = c.plant;
   const auto& f = p.friction;
@@ -28,6 +51,10 @@ std::string check(const SimConfig& c) {
   if (!finite_in(f.time_variation, 0.0, 0.9)) return "friction-time-variation must be in [0, 0.9]";
   if (!finite_in(f.time_period_s, 1e-3, 1e9)) return "friction-time-period must be in [1e-3, 1e9] s";
   if (c.sensor != "encoder" && c.sensor != "ideal") return "sensor must be encoder or ideal";
+  if (c.plant_model != "rigid" && c.plant_model != "two-mass") return "plant must be rigid or two-mass";
+  if (c.encoder_side != "motor" && c.encoder_side != "load") return "encoder-side must be motor or load";
+  if (!finite_in(c.motor_share, 1e-3, 0.999)) return "motor-share must be in [0.001, 0.999]";
+  if (const std::string why = sim_hal::validate(c.plant, plant_model(c)); !why.empty()) return why;
   if (c.numeric != "float" && c.numeric != "fixed") return "numeric must be float or fixed";
   if (!finite_in(c.encoder_resolution_m, 1e-9, 1e-3)) return "encoder-resolution must be in [1e-9, 1e-3] m";
   if (!finite_in(c.torque_limit, 1e-6, 1e6)) return "torque-limit must be in (0, 1e6] N";

@@ -6,6 +6,7 @@
 
 #include "firmware/axis/params.hpp"
 #include "sim_hal/plant.hpp"
+#include "sim_hal/plant_model.hpp"
 
 namespace axis_sim {
 
@@ -13,6 +14,14 @@ inline constexpr firmware::control::CompensatorParams<float> kFirmwareDefaults{}
 
 struct SimConfig {
   sim_hal::PlantParams plant{};
+  // The plant model (8/10): rigid (Eq. 22, the default) or two-mass. The two-mass plant splits J, B and the friction
+  // above between the motor (motor_share) and the load (the rest), joined by the transmission's resonance.
+  std::string plant_model = "rigid";  // rigid | two-mass
+  double motor_share = 0.2;           // the motor's share of J, B and the friction (sim_hal's default split)
+  double resonance_hz = 60.0;
+  double damping_ratio = 0.05;
+  std::string encoder_side = "motor";         // motor | load
+  sim_hal::DisturbanceParams disturbances{};  // cogging, torque noise, load force: all off by default, seeded
   // Sensor and drive.
   std::string sensor = "encoder";      // encoder | ideal (true position and velocity, as in the paper's simulation)
   double encoder_resolution_m = 1e-6;  // m per count; also the "count" of the metrics in both sensor modes
@@ -53,6 +62,9 @@ struct SimConfig {
   double step_m = 1e-3;
   double duration_s = 2.0;
 };
+
+// The simulator's plant model for this configuration (sim_hal::SimAxis takes it with `plant`).
+sim_hal::PlantModelParams plant_model(const SimConfig& c);
 
 // Empty when the configuration is usable, else a message naming the parameter and the rule it breaks.
 std::string check(const SimConfig& c);

@@ -31,6 +31,20 @@ constexpr const char* kPlantParameters[] = {
     "friction-time-period",
     "sim-step",
     "encoder-resolution",
+    // The plant model (8/10): rigid or two-mass, and the disturbances (axis-sim's names).
+    "plant",
+    "motor-share",
+    "resonance-hz",
+    "damping-ratio",
+    "encoder-side",
+    "cogging",
+    "cogging-period",
+    "torque-noise",
+    "load-step",
+    "load-step-time",
+    "load-random",
+    "load-random-bandwidth",
+    "disturbance-seed",
 };
 
 bool is_plant_parameter(std::string_view name) {
@@ -373,6 +387,10 @@ bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
     error = "--J must be > 0";
     return false;
   }
+  if (const std::string why = axis_sim::check(o.sim); !why.empty()) {
+    error = why;
+    return false;
+  }
   return true;
 }
 
@@ -384,6 +402,7 @@ sim_hal::Cia402DriveConfig to_config(const Options& o) {
   c.watch_sync = !o.lockstep;  // lock-step: the host pauses SYNCs at will, no lost master
   c.plant = o.sim.plant;
   c.plant.Kt = 1.0;  // the drive applies a force: the command is in N
+  c.plant_model = axis_sim::plant_model(o.sim);
   c.metres_per_count = o.sim.encoder_resolution_m;
   c.initial_position_m = o.initial_position_m;
   c.rated_torque_mN = o.rated_torque_mN;
