@@ -219,3 +219,25 @@ TEST_CASE("axis-sim sweep refuses bad usage with status 2", "[sweep]") {
   CHECK(sweep({"--compensators", "proposed,bogus"}) == 2);
   CHECK(sweep({"--no-such-flag", "1"}) == 2);
 }
+
+TEST_CASE("sweep: --fc-min widens f_c's factors below the spread for large Stribeck drops (8/10)", "[sweep]") {
+  CHECK(fc_levels(0.2, 0.0) == friction_levels(0.2));
+  const std::vector<double> l = fc_levels(0.2, 0.6);
+  REQUIRE(l.size() == 7);
+  CHECK(l.front() == Approx(0.6));
+  CHECK(l[1] == Approx(0.7));
+  CHECK(l.back() == Approx(1.2));
+  GridSpec g;
+  g.fc_min_factor = 0.6;
+  double ratio_min = 1e9, ratio_max = 0.0;
+  for (const FrictionSet& f : friction_sets(g)) {
+    CHECK(f.fs_pos_N > f.fc_pos_N);
+    CHECK(f.fs_neg_N > f.fc_neg_N);
+    CHECK(f.fc_neg_N >= 0.6 * g.fc_nominal_N - 1e-9);
+    ratio_min = std::min(ratio_min, f.fs_pos_N / f.fc_pos_N);
+    ratio_max = std::max(ratio_max, f.fs_pos_N / f.fc_pos_N);
+  }
+  CHECK(ratio_min < 1.1);   // from just above 1
+  CHECK(ratio_max >= 2.3);  // to at least 2.3 (the widened grid): 15.6 / 6 = 2.6
+  CHECK(friction_sets(g).size() > friction_sets(GridSpec{}).size());
+}

@@ -65,6 +65,8 @@ void print_help() {
       "\n"
       "sweep options:\n"
       "  --friction-spread X   friction factors {1-X, 1-X/2, 1, 1+X/2, 1+X}, 0 <= X < 1 [default 0.2]\n"
+      "  --fc-min K            f_c's factors also below 1-X, in steps of X/2 down to K, for large Stribeck drops\n"
+      "                        (0.6: fs/fc up to 2.6; f_u = 5 N stays <= 0.6 * 10 N) [default: none below 1-X]\n"
       "  --steps LIST          comma-separated steps, m, nonzero [default the 12 above]\n"
       "  --stribeck LIST       comma-separated Stribeck velocities, m/s [default 1e-3,1e-2]\n"
       "  --compensators LIST   comma-separated [default exact,conventional,kubo,proposed,proposed-sampled]\n"
@@ -156,6 +158,10 @@ std::string set_sweep_option(const std::string& name, const std::string& v, Swee
     if (!parse_double(v, g.friction_spread) || g.friction_spread < 0.0 || g.friction_spread >= 1.0) {
       return "--friction-spread must be a number in [0, 1)";
     }
+  } else if (name == "fc-min") {
+    if (!parse_double(v, g.fc_min_factor) || g.fc_min_factor < 0.0 || g.fc_min_factor >= 1.0) {
+      return "--fc-min must be a number in [0, 1)";
+    }
   } else if (name == "steps") {
     if (auto err = parse_numbers("--steps", v, g.steps_m); !err.empty()) return err;
     for (double s : g.steps_m) {
@@ -194,7 +200,7 @@ std::string set_sweep_option(const std::string& name, const std::string& v, Swee
 
 // The sweep's own flags are taken here; everything else goes to parse_options.
 std::string parse(int argc, char** argv, SweepOptions& so) {
-  static const char* own[] = {"friction-spread",     "steps",  "stribeck", "compensators", "drive-delay-ticks",
+  static const char* own[] = {"friction-spread",     "fc-min", "steps", "stribeck", "compensators", "drive-delay-ticks",
                               "shipped-delay-ticks", "threads"};
   static const char* grid_set[] = {"step", "compensator", "stribeck-velocity", "fs-neg", "fc-neg"};
   std::vector<std::string> rest;

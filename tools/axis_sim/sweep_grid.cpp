@@ -19,17 +19,33 @@ std::vector<double> friction_levels(double spread) {
   return l;
 }
 
+std::vector<double> fc_levels(double spread, double fc_min) {
+  std::vector<double> l = friction_levels(spread);
+  const double step = spread / 2.0;
+  if (step <= 0.0 || !(fc_min > 0.0)) return l;  // 0: f_c's factors are f_s's
+  std::vector<double> below;
+  for (int i = 1;; ++i) {  // 1 - spread - i*step, down to fc_min (within rounding)
+    const double k = 1.0 - spread - step * i;
+    if (k < fc_min - 1e-9 || k <= 0.0) break;
+    below.insert(below.begin(), k);
+  }
+  below.insert(below.end(), l.begin(), l.end());
+  return below;
+}
+
 std::vector<FrictionSet> friction_sets(const GridSpec& g) {
+  const std::vector<double> kcs = fc_levels(g.friction_spread, g.fc_min_factor);
   const double lo = 1.0 - g.friction_spread, hi = 1.0 + g.friction_spread;
+  const double fc_lo = std::min(lo, kcs.front());
   std::vector<FrictionSet> out;
   for (double ks : friction_levels(g.friction_spread)) {
-    for (double kc : friction_levels(g.friction_spread)) {
+    for (double kc : kcs) {
       const double fs = g.fs_nominal_N * ks, fc = g.fc_nominal_N * kc;
       if (fs <= fc) continue;
       std::vector<FrictionSet> variants;
       for (double a : kAsymmetries) {
         const FrictionSet f{fs, std::clamp(fs * a, g.fs_nominal_N * lo, g.fs_nominal_N * hi), fc,
-                            std::clamp(fc * a, g.fc_nominal_N * lo, g.fc_nominal_N * hi)};
+                            std::clamp(fc * a, g.fc_nominal_N * fc_lo, g.fc_nominal_N * hi)};
         if (f.fs_neg_N <= f.fc_neg_N) continue;
         if (std::find(variants.begin(), variants.end(), f) != variants.end()) continue;
         variants.push_back(f);

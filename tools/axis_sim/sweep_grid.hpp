@@ -23,6 +23,9 @@ struct GridSpec {
   std::vector<double> stribeck_mps{1e-3, 1e-2};
   std::vector<std::string> compensators{"exact", "conventional", "kubo", "proposed", "proposed-sampled"};
   double friction_spread = 0.2;  // friction factors {1-X, 1-X/2, 1, 1+X/2, 1+X}
+  // f_c's factors reach down to this (in steps of X/2 below 1-X), so that the grid holds large Stribeck drops:
+  // 0.6 gives fs/fc up to 15.6/6 = 2.6 (8/10). 0 (the default): f_c's factors are f_s's.
+  double fc_min_factor = 0.0;
   double fs_nominal_N = 13.0;
   double fc_nominal_N = 10.0;
   // Drive transport delays in ticks (SimConfig::drive_delay_ticks): every compensator runs at each of these; the
@@ -37,6 +40,8 @@ struct GridSpec {
 std::vector<double> default_steps_m();
 // {1-X, 1-X/2, 1, 1+X/2, 1+X}, ascending, without duplicates (X = 0 gives {1}).
 std::vector<double> friction_levels(double spread);
+// f_c's factors: friction_levels(spread), and below 1 - spread down to fc_min (in steps of spread/2) when it is lower.
+std::vector<double> fc_levels(double spread, double fc_min);
 // The -x direction's friction relative to +x: symmetric, both scaled by 0.9, both by 1.1.
 inline constexpr double kAsymmetries[] = {1.0, 0.9, 1.1};
 

@@ -142,6 +142,7 @@ std::string sweep_json(const SweepResult& r) {
                   {"fs_nominal_N", json_number(g.fs_nominal_N)},
                   {"fc_nominal_N", json_number(g.fc_nominal_N)},
                   {"friction_levels", list(friction_levels(g.friction_spread))},
+                  {"fc_levels", list(fc_levels(g.friction_spread, g.fc_min_factor))},
                   {"asymmetries", list(asym)},
                   {"friction_sets", r.friction_sets.size()},
                   {"stribeck_velocities_mps", list(g.stribeck_mps)},
