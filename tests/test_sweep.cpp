@@ -241,3 +241,15 @@ TEST_CASE("sweep: --fc-min widens f_c's factors below the spread for large Strib
   CHECK(ratio_max >= 2.3);  // to at least 2.3 (the issue's widened grid): 15.6 / 6 = 2.6
   CHECK(friction_sets(g).size() > friction_sets(GridSpec{}).size());
 }
+
+TEST_CASE("axis-sim sweep: the plant and disturbance dimensions (8/10)", "[sweep][plant]") {
+  CHECK(sweep({"--plants", "two-mass:60"}) == 2);
+  CHECK(sweep({"--plants", "two-mass:60:middle"}) == 2);
+  CHECK(sweep({"--plants", "three-mass"}) == 2);
+  CHECK(sweep({"--disturbances", "wind"}) == 2);
+  CHECK(sweep({"--plants", "rigid,two-mass:1000:motor", "--csv", "/tmp/axis_sweep_two.csv"}) == 2);
+  // A small grid over both dimensions runs (each pair against its own exact references).
+  CHECK(sweep({"--plants", "rigid,two-mass:1000:load", "--disturbances", "none,noise", "--compensators",
+               "exact,proposed-sampled", "--steps", "1e-3", "--stribeck", "1e-3", "--friction-spread", "0",
+               "--shipped-delay-ticks", "none", "--json"}) == 0);
+}

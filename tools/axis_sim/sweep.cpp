@@ -8,12 +8,15 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <utility>
 #include <vector>
 
+#include "json_out.hpp"
 #include "options.hpp"
 #include "python_script.hpp"
 #include "sim_hal/sim_drive.hpp"
@@ -65,6 +68,13 @@ void print_help() {
       "\n"
       "sweep options:\n"
       "  --friction-spread X   friction factors {1-X, 1-X/2, 1, 1+X/2, 1+X}, 0 <= X < 1 [default 0.2]\n"
+      "  --plants LIST         comma-separated plants, each a sweep of the whole grid with its own exact references:\n"
+      "                        rigid | two-mass:HZ:motor|load (resonance, encoder side; the base's J, B and\n"
+      "                        friction split by --motor-share) [default: the base configuration's plant]\n"
+      "  --disturbances LIST   comma-separated: none | cogging (1 N, 1 mm) | noise (0.2 N per tick) | load (a\n"
+      "                        random load force, 1 N at 1 Hz) | all; crossed with --plants [default: the base's]\n"
+      "                        With either, the output is one table per plant and disturbance set (--json:\n"
+      "                        {\"variants\": [{\"plant\", \"disturbances\", \"sweep\": the sweep's object}]})\n"
       "  --fc-min K            f_c's factors also below 1-X, in steps of X/2 down to K, for large Stribeck drops\n"
       "                        (0.6: fs/fc up to 2.6; f_u = 5 N stays <= 0.6 * 10 N) [default: none below 1-X]\n"
       "  --steps LIST          comma-separated steps, m, nonzero [default the 12 above]\n"
@@ -145,12 +155,63 @@ std::string parse_delays(const std::string& flag, const std::string& v, std::vec
   return {};
 }
 
+// A plant of --plants or a disturbance set of --disturbances: its label and what it sets in the base configuration.
+struct Variant {
+  std::string label;
+  std::function<void(SimConfig&)> apply;
+};
+
 struct SweepOptions {
   GridSpec grid;
+  std::vector<Variant> plants, disturbances;  // empty: the base configuration's own
   bool delays_given = false;
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   Options o;
 };
+
+// "rigid" or "two-mass:F:SIDE" (F the resonance in Hz, SIDE motor or load).
+std::string parse_plants(const std::string& v, std::vector<Variant>& out) {
+  std::stringstream ss(v);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item == "rigid") {
+      out.push_back({item, [](SimConfig& c) { c.plant_model = "rigid"; }});
+      continue;
+    }
+    const auto a = item.find(':'), b = item.rfind(':');
+    double f = 0.0;
+    const std::string side = b == std::string::npos ? "" : item.substr(b + 1);
+    if (item.rfind("two-mass:", 0) != 0 || a == b || !parse_double(item.substr(a + 1, b - a - 1), f) || !(f > 0.0) ||
+        (side != "motor" && side != "load")) {
+      return "--plants: not rigid or two-mass:HZ:motor|load: '" + item + "'";
+    }
+    out.push_back({item, [f, side](SimConfig& c) {
+                     c.plant_model = "two-mass";
+                     c.resonance_hz = f;
+                     c.encoder_side = side;
+                   }});
+  }
+  return out.empty() ? "--plants: empty list" : "";
+}
+
+// none | cogging (1 N, 1 mm) | noise (the drive's force, 0.2 N) | load (a random force on the load, 1 N at 1 Hz) | all.
+std::string parse_disturbances(const std::string& v, std::vector<Variant>& out) {
+  std::stringstream ss(v);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const bool all = item == "all";
+    if (item != "none" && item != "cogging" && item != "noise" && item != "load" && !all) {
+      return "--disturbances: not none, cogging, noise, load or all: '" + item + "'";
+    }
+    out.push_back({item, [item, all](SimConfig& c) {
+                     auto& d = c.disturbances;
+                     if (all || item == "cogging") d.cogging_N = 1.0, d.cogging_period_m = 1e-3;
+                     if (all || item == "noise") d.torque_noise_N = 0.2;
+                     if (all || item == "load") d.load_random_N = 1.0, d.load_random_bandwidth_Hz = 1.0;
+                   }});
+  }
+  return out.empty() ? "--disturbances: empty list" : "";
+}
 
 std::string set_sweep_option(const std::string& name, const std::string& v, SweepOptions& so) {
   GridSpec& g = so.grid;
@@ -158,6 +219,10 @@ std::string set_sweep_option(const std::string& name, const std::string& v, Swee
     if (!parse_double(v, g.friction_spread) || g.friction_spread < 0.0 || g.friction_spread >= 1.0) {
       return "--friction-spread must be a number in [0, 1)";
     }
+  } else if (name == "plants") {
+    if (auto err = parse_plants(v, so.plants); !err.empty()) return err;
+  } else if (name == "disturbances") {
+    if (auto err = parse_disturbances(v, so.disturbances); !err.empty()) return err;
   } else if (name == "fc-min") {
     if (!parse_double(v, g.fc_min_factor) || g.fc_min_factor < 0.0 || g.fc_min_factor >= 1.0) {
       return "--fc-min must be a number in [0, 1)";
@@ -200,8 +265,16 @@ std::string set_sweep_option(const std::string& name, const std::string& v, Swee
 
 // The sweep's own flags are taken here; everything else goes to parse_options.
 std::string parse(int argc, char** argv, SweepOptions& so) {
-  static const char* own[] = {"friction-spread",     "fc-min", "steps", "stribeck", "compensators", "drive-delay-ticks",
-                              "shipped-delay-ticks", "threads"};
+  static const char* own[] = {"friction-spread",
+                              "fc-min",
+                              "plants",
+                              "disturbances",
+                              "steps",
+                              "stribeck",
+                              "compensators",
+                              "drive-delay-ticks",
+                              "shipped-delay-ticks",
+                              "threads"};
   static const char* grid_set[] = {"step", "compensator", "stribeck-velocity", "fs-neg", "fc-neg"};
   std::vector<std::string> rest;
   for (int i = 2; i < argc; ++i) {
@@ -273,22 +346,11 @@ int plot(const std::string& csv, const std::string& png, const SweepResult& r) {
        "--fc-nominal", std::to_string(r.grid.fc_nominal_N)});
 }
 
-}  // namespace
-
-int sweep_main(int argc, char** argv) {
-  if (tools_common::wants_help(argc, argv, 2)) {
-    print_help();
-    return 0;
-  }
-  SweepOptions so;
-  so.grid.shipped_delays = {1};  // the CAN path's delay (docs/compensation.md, "Over CAN: one tick of delay")
-  if (auto err = parse(argc, argv, so); !err.empty()) {
-    std::fprintf(stderr, "axis-sim sweep: %s\n", err.c_str());
-    return 2;
-  }
+// One sweep over the grid on the base configuration; prints its table (or returns its JSON in `json`).
+int run_one(const SweepOptions& so, const SimConfig& base, std::string* json) {
   SweepResult r;
   r.grid = so.grid;
-  r.base = so.o.cfg;
+  r.base = base;
   r.threads = so.threads;
   r.friction_sets = friction_sets(r.grid);
   r.cases = build_cases(r.grid, r.base);
@@ -324,13 +386,62 @@ int sweep_main(int argc, char** argv) {
       return 1;
     }
   }
-  std::fputs(so.o.json ? sweep_json(r).c_str() : sweep_table(r).c_str(), stdout);
+  if (json != nullptr) {
+    *json = sweep_json(r);
+  } else {
+    std::fputs(so.o.json ? sweep_json(r).c_str() : sweep_table(r).c_str(), stdout);
+  }
   if (!png.empty()) {
     const int rc = plot(plot_csv, png, r);
     std::remove(plot_csv.c_str());
     if (rc != 0) return rc;
     if (!so.o.json) std::printf("plot: %s\n", png.c_str());
   }
+  return 0;
+}
+
+}  // namespace
+
+int sweep_main(int argc, char** argv) {
+  if (tools_common::wants_help(argc, argv, 2)) {
+    print_help();
+    return 0;
+  }
+  SweepOptions so;
+  so.grid.shipped_delays = {1};  // the CAN path's delay (docs/compensation.md, "Over CAN: one tick of delay")
+  if (auto err = parse(argc, argv, so); !err.empty()) {
+    std::fprintf(stderr, "axis-sim sweep: %s\n", err.c_str());
+    return 2;
+  }
+  if (so.plants.empty() && so.disturbances.empty()) return run_one(so, so.o.cfg, nullptr);
+  // The plant and disturbance dimensions: one sweep of the grid per pair, each against its own exact references.
+  const std::vector<Variant> plants = so.plants.empty() ? std::vector<Variant>{{"base", [](SimConfig&) {}}} : so.plants;
+  const std::vector<Variant> dists =
+      so.disturbances.empty() ? std::vector<Variant>{{"base", [](SimConfig&) {}}} : so.disturbances;
+  if ((plants.size() > 1 || dists.size() > 1) && (!so.o.csv_dir.empty() || !so.o.plot_dir.empty())) {
+    std::fprintf(stderr, "axis-sim sweep: --csv and --plot take one plant and one disturbance set at a time\n");
+    return 2;
+  }
+  tools_common::Json variants = tools_common::Json::array();
+  for (const auto& p : plants) {
+    for (const auto& d : dists) {
+      SimConfig base = so.o.cfg;
+      p.apply(base);
+      d.apply(base);
+      if (auto err = check(base); !err.empty()) {
+        std::fprintf(stderr, "axis-sim sweep: plant %s, disturbances %s: %s\n", p.label.c_str(), d.label.c_str(),
+                     err.c_str());
+        return 2;
+      }
+      if (!so.o.json) std::printf("== plant %s, disturbances %s\n", p.label.c_str(), d.label.c_str());
+      std::string json;
+      if (const int rc = run_one(so, base, so.o.json ? &json : nullptr); rc != 0) return rc;
+      if (so.o.json)
+        variants.push_back({{"plant", p.label}, {"disturbances", d.label}, {"sweep", tools_common::Json::parse(json)}});
+      if (!so.o.json) std::printf("\n");
+    }
+  }
+  if (so.o.json) std::printf("%s\n", tools_common::json_text(tools_common::Json{{"variants", variants}}, 1).c_str());
   return 0;
 }
 
