@@ -173,6 +173,10 @@ def run(args):
         t += n
         fig["ticks"] = t
         collect(b, axes, n, fig, violate)
+        if t % 60_000 < n:  # every simulated minute, so that a long run that is cut short still tells its story
+            print(f"vcan soak: {t / 60_000:.0f} of {total_ticks / 60_000:.0f} simulated min, {t} ticks, "
+                  f"{fig['missed_ticks']} missed, {fig['host_violations']} violations, {fig['commands']} commands, "
+                  f"{fig['unanswered']} unanswered, {time.monotonic() - start:.0f} s wall", file=sys.stderr, flush=True)
     wall = time.monotonic() - start
 
     stats = [d.stop() for d in daemons]
