@@ -16,10 +16,11 @@ NODE = 7
 axisctl = os.path.join(BIN, "axisctl")
 
 
-def stand_in(version, seen, stop):
+def stand_in(version, seen, stop, ready):
     """Node NODE as far as axisctl sees it: PARAM_VALUE for protocol_version, ACK for anything else; records every
-    command frame it gets."""
+    command frame it gets. `ready` is set once its socket is open (a frame sent before that would be missed)."""
     b = bus()
+    ready.set()
     while not stop.is_set():
         m = b.recv(timeout=0.05)
         if m is None or m.is_extended_id or m.arbitration_id >> 5 != NODE:
@@ -36,9 +37,11 @@ def stand_in(version, seen, stop):
 
 
 def run_against(version):
-    seen, stop = [], threading.Event()
-    t = threading.Thread(target=stand_in, args=(version, seen, stop))
+    seen, stop, ready = [], threading.Event(), threading.Event()
+    t = threading.Thread(target=stand_in, args=(version, seen, stop, ready))
     t.start()
+    if not ready.wait(timeout=30):
+        fail("the stand-in node did not open its socket")
     try:
         r = subprocess.run([axisctl, "--iface", IFACE, "--node", str(NODE), "--timeout", "2", "enable"],
                            capture_output=True, text=True, timeout=60)
