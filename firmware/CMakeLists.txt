@@ -3,6 +3,7 @@ add_library(axis_firmware STATIC
   src/axis.cpp
   src/axis_node.cpp
   src/handoff.cpp
+  src/ident_regression.cpp
   src/identification.cpp
   src/linear_plant.cpp
   src/params.cpp

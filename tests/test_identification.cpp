@@ -78,6 +78,7 @@ TEST_CASE("identification: fs and fc within 5 %, B within 10 %, on symmetric and
     CHECK(std::fabs(e.B_pos) < 10.0);
     CHECK(std::fabs(e.B_neg) < 10.0);
     CHECK(std::fabs(e.B) < 10.0);
+    CHECK(std::fabs(e.J) < 1.0);
     // What the margins rest on (identification.hpp): fs within 0.5 %, fc within 0.2 % on these plants.
     CHECK(std::fabs(e.fs_pos) < 0.5);
     CHECK(std::fabs(e.fs_neg) < 0.5);
@@ -141,8 +142,9 @@ TEST_CASE("identification: progress rises through the phases in order and the ax
     const IdentificationResult& r = rig.axis.identification();
     REQUIRE(r.progress >= progress);
     REQUIRE(r.progress <= 1.0F);
-    // Sliding segments alternate; otherwise the phases only move forward.
-    const bool alternating = (phase == IdentPhase::sliding_neg && r.phase == IdentPhase::sliding_pos);
+    // Break-away ramps and sliding segments alternate; otherwise the phases only move forward.
+    const bool alternating = (phase == IdentPhase::sliding_neg && r.phase == IdentPhase::sliding_pos) ||
+                             (phase == IdentPhase::breakaway_neg && r.phase == IdentPhase::breakaway_pos);
     REQUIRE((r.phase >= phase || alternating));
     progress = r.progress;
     phase = r.phase;
@@ -165,9 +167,9 @@ TEST_CASE("identification: a travel window too small aborts, and the position ne
     IdentificationConfig id;
     id.travel_window_m = window_m;
     double worst = 0.0;
-    const auto run = axis_sim::run_identification(SimConfig{}, id, [&](const sim_hal::Plant& p, const Axis&, double) {
-      worst = std::max(worst, std::fabs(p.state().x_m));
-    });
+    const auto run = axis_sim::run_identification(
+        SimConfig{}, id,
+        [&](const sim_hal::PlantState& p, const Axis&, double) { worst = std::max(worst, std::fabs(p.x_m)); });
     if (window_m < 0.02F) {
       CHECK(run.result.status == IdentStatus::aborted);
       CHECK(run.result.reason == IdentAbort::window_too_small);
@@ -245,9 +247,10 @@ TEST_CASE("identification: the command never exceeds the configured maximum or t
     id.max_command = k.max_command;
     const double lim = std::min(static_cast<double>(k.max_command), k.torque_limit);
     bool within = true;
-    const auto run = axis_sim::run_identification(c, id, [&](const sim_hal::Plant&, const Axis& a, double command) {
-      within = within && std::fabs(command) <= lim && std::fabs(a.telemetry().law.u_c) <= lim;
-    });
+    const auto run =
+        axis_sim::run_identification(c, id, [&](const sim_hal::PlantState&, const Axis& a, double command) {
+          within = within && std::fabs(command) <= lim && std::fabs(a.telemetry().law.u_c) <= lim;
+        });
     CHECK(within);
     CHECK(run.max_abs_command <= lim);
     CHECK(run.result.status == k.status);
@@ -263,4 +266,78 @@ TEST_CASE("identification: the command never exceeds the configured maximum or t
   CHECK(run.result.fo_pos_N == 15.0F);
   CHECK(run.result.fo_neg_N == 15.0F);
   CHECK_FALSE(run.result.eq5_eq6_hold);
+}
+
+namespace {
+
+// |measured - truth| <= half-width, per quantity, in command units (Kt = 1 here).
+struct Covered {
+  bool fs_pos, fs_neg, fc_pos, fc_neg, B, J;
+};
+Covered covered(const sim_hal::PlantParams& p, const IdentificationResult& r) {
+  const auto in = [](double measured, double truth, double half) { return std::fabs(measured - truth) <= half; };
+  const auto& f = p.friction;
+  return {in(r.fs_pos_N, f.fs_pos_N, r.fs_pos_ci_N), in(r.fs_neg_N, f.fs_neg_N, r.fs_neg_ci_N),
+          in(r.fc_pos_N, f.fc_pos_N, r.fc_pos_ci_N), in(r.fc_neg_N, f.fc_neg_N, r.fc_neg_ci_N),
+          in(r.B_Nspm, p.B_Nspm, r.B_ci_Nspm),       in(r.J_kg, p.J_kg, r.J_ci_kg)};
+}
+
+}  // namespace
+
+TEST_CASE("identification: J by least squares, and every interval covers the truth on the paper's plant",
+          "[identification]") {
+  const SimConfig c;
+  const auto run = axis_sim::run_identification(c, IdentificationConfig{});
+  const IdentificationResult& r = run.result;
+  REQUIRE(r.status == IdentStatus::done);
+  CHECK(std::fabs(r.J_kg - 2.0F) < 0.02F);
+  const Covered k = covered(c.plant, r);
+  CHECK(k.fs_pos);
+  CHECK(k.fs_neg);
+  CHECK(k.fc_pos);
+  CHECK(k.fc_neg);
+  CHECK(k.B);
+  CHECK(k.J);
+  // The intervals are informative: well inside the targets on a noise-free plant.
+  CHECK(r.fc_pos_ci_N < 0.05F * r.fc_pos_N);
+  CHECK(r.J_ci_kg < 0.05F * r.J_kg);
+  CHECK(r.breakaways_pos == 3);
+  CHECK(r.breakaways_neg == 3);
+  CHECK(r.ls_rows > 100);
+  CHECK(r.ls_batches >= 3);
+}
+
+TEST_CASE(
+    "identification: with cogging, torque noise and a load force, J and fc within target and the intervals "
+    "cover the truth",
+    "[identification]") {
+  // 30 of --benchmark-random's plants (docs/compensation.md measures 200): deterministic, seeded.
+  SimConfig base;
+  base.disturbances.cogging_N = 0.2;
+  base.disturbances.torque_noise_N = 0.05;
+  base.disturbances.load_random_N = 0.2;
+  base.disturbances.load_random_bandwidth_Hz = 1.0;
+  const auto plants = axis_sim::random_plants(base, 30, 7);
+  int n = 0, fs = 0, fc = 0, J = 0;
+  for (const SimConfig& c : plants) {
+    const auto run = axis_sim::run_identification(c, IdentificationConfig{});
+    const IdentificationResult& r = run.result;
+    CAPTURE(c.plant.J_kg, c.plant.B_Nspm, c.plant.friction.fs_pos_N, c.plant.friction.fc_pos_N);
+    REQUIRE(r.status == IdentStatus::done);
+    const axis_sim::IdentifyErrors e = axis_sim::identify_errors(c.plant, r);
+    CHECK(std::fabs(e.fs_pos) < 5.0);
+    CHECK(std::fabs(e.fs_neg) < 5.0);
+    CHECK(std::fabs(e.fc_pos) < 5.0);
+    CHECK(std::fabs(e.fc_neg) < 5.0);
+    CHECK(std::fabs(e.J) < 10.0);
+    const Covered k = covered(c.plant, r);
+    ++n;
+    fs += (k.fs_pos ? 1 : 0) + (k.fs_neg ? 1 : 0);
+    fc += (k.fc_pos ? 1 : 0) + (k.fc_neg ? 1 : 0);
+    J += k.J ? 1 : 0;
+  }
+  // At least 90 % here (95 % is the target over 200 plants); a narrower interval would show at once.
+  CHECK(fs >= 54);
+  CHECK(fc >= 54);
+  CHECK(J >= 27);
 }

@@ -43,6 +43,12 @@ bool config_ok(const IdentificationConfig& c) noexcept {
       !in_range(c.velocity_loop_scale, 1e-6F, 100.0F) || !in_range(c.velocity_window_s, 0.0F, 1.0F)) {
     return false;
   }
+  if (c.breakaway_repeats < 1 || c.breakaway_repeats > IdentificationConfig::kMaxBreakaways ||
+      !in_range(c.breakaway_preload, 0.0F, 0.99F) || c.ls_window_ticks < 2 || c.ls_window_ticks > 200 ||
+      !in_range(c.ls_min_speed_fraction, 0.05F, 1.0F) || !in_range(c.excitation_fraction, 0.0F, 0.5F) ||
+      !in_range(c.excitation_hz, 0.01F, 100.0F) || !in_range(c.stribeck_velocity_max_mps, 1e-6F, 10.0F)) {
+    return false;
+  }
   if (!in_range(c.travel_window_m, 1e-9F, 1e3F) || !in_range(c.brake_margin_m, 1e-12F, c.travel_window_m) ||
       !in_range(c.max_command, 1e-6F, 1e6F) || !in_range(c.phase_timeout_s, 1e-3F, 1e4F)) {
     return false;
@@ -123,7 +129,14 @@ bool Identifier::start(const IdentificationConfig& cfg, const AxisParams& axis) 
   const float window_ticks = std::nearbyint(cfg.velocity_window_s * axis.control_rate_hz);
   velocity_window_ticks_ = window_ticks < 1.0F ? 1 : (window_ticks > 15.0F ? 15 : static_cast<int>(window_ticks));
   timeout_ticks_ = ticks_of(cfg.phase_timeout_s, axis.control_rate_hz);
-  steps_ = 2 + 1 + 2 * cfg.speed_count * cfg.repeats + 1;
+  breakaway_steps_ = 2 * cfg.breakaway_repeats;
+  steps_ = breakaway_steps_ + 1 + 2 * cfg.speed_count * cfg.repeats + 1;
+  // The boundary velocities' half-span L: a central difference over +-L ticks attenuates the excitation's velocity
+  // swing by sinc(2 pi f L T), which biases J high by (2 pi f L T)^2 / 6 (0.8 % with L = 7 at 5 Hz, 0.07 % with 2);
+  // its count quantisation does not bias J, the instruments take it out.
+  smooth_ticks_ = 2;
+  // The drive's delay, so that a row pairs each tick's motion with the force that caused it.
+  delay_ticks_ = axis.stability.delay_ticks < 0 ? 0 : (axis.stability.delay_ticks > 8 ? 8 : axis.stability.delay_ticks);
 
   // Plan: every measured segment runs from one turn point to the other and averages over the same stretch of
   // travel, the gate: after the fastest speed's acceleration and settling, before its braking. With the same stretch
@@ -178,30 +191,36 @@ float Identifier::limit(float command) const noexcept {
 }
 
 IdentPhase Identifier::phase_of(int step) const noexcept {
-  if (step == 0) return IdentPhase::breakaway_pos;
-  if (step == 1) return IdentPhase::breakaway_neg;
-  if (step == 2) return IdentPhase::positioning;
+  if (step < breakaway_steps_) return step % 2 == 0 ? IdentPhase::breakaway_pos : IdentPhase::breakaway_neg;
+  if (step == breakaway_steps_) return IdentPhase::positioning;
   if (step >= steps_ - 1) return IdentPhase::returning;
-  return (step - 3) % 2 == 0 ? IdentPhase::sliding_pos : IdentPhase::sliding_neg;
+  return (step - breakaway_steps_ - 1) % 2 == 0 ? IdentPhase::sliding_pos : IdentPhase::sliding_neg;
 }
 
 float Identifier::step(std::int32_t position_counts) noexcept {
   if (r_.status != IdentStatus::running) return 0.0F;
+  const float c = step_running(position_counts);
+  forces_[static_cast<std::size_t>(head_)] = c;  // what acts from this tick on (after delay_ticks_)
+  prev_counts_ = position_counts;
+  return c;
+}
+
+float Identifier::step_running(std::int32_t position_counts) noexcept {
   ++r_.ticks;
   if (first_tick_) {
     first_tick_ = false;
-    start_counts_ = last_counts_ = position_counts;
+    start_counts_ = last_counts_ = prev_counts_ = position_counts;
     history_.fill(position_counts);
   }
   const std::int32_t rel = diff_counts(position_counts, start_counts_);
   if (rel < r_.travel_min_counts) r_.travel_min_counts = rel;
   if (rel > r_.travel_max_counts) r_.travel_max_counts = rel;
+  head_ = (head_ + 1) & (kHistory - 1);
+  history_[static_cast<std::size_t>(head_)] = position_counts;
   if (rel > abort_counts_ || rel < -abort_counts_) {
     abort(IdentAbort::left_window);
     return 0.0F;
   }
-  head_ = (head_ + 1) & (kHistory - 1);
-  history_[static_cast<std::size_t>(head_)] = position_counts;
   still_ticks_ = position_counts == last_counts_ ? still_ticks_ + 1 : 0;
   last_counts_ = position_counts;
   ++stage_ticks_;
@@ -240,10 +259,12 @@ float Identifier::step(std::int32_t position_counts) noexcept {
 void Identifier::begin_step() noexcept {
   stage_ticks_ = 0;
   command_ = 0.0F;
-  if (step_ < 2) {
+  if (step_ < breakaway_steps_) {
     stage_ = Stage::ramp;
-    dir_ = step_ == 0 ? 1 : -1;
+    dir_ = step_ % 2 == 0 ? 1 : -1;
     ramp_from_counts_ = diff_counts(last_counts_, start_counts_);
+    // A later ramp of a direction starts from the preload: well below the first break-away force.
+    if (step_ >= 2) command_ = static_cast<float>(dir_) * cfg_.breakaway_preload * (dir_ > 0 ? fs_pos_[0] : fs_neg_[0]);
     return;
   }
   // A move from here to a target relative to the start.
@@ -256,10 +277,10 @@ void Identifier::begin_step() noexcept {
   float target_m = 0.0F;
   measured_ = false;
   speed_mps_ = v_min;
-  if (step_ == 2) {
+  if (step_ == breakaway_steps_) {
     target_m = -turn_m_;
   } else if (step_ < steps_ - 1) {
-    const int j = step_ - 3;
+    const int j = step_ - breakaway_steps_ - 1;
     measured_ = true;
     // The second pass runs the speeds in reverse (A B B A): a friction drifting linearly in time cancels in B.
     const int pass = (j / 2) / cfg_.speed_count;
@@ -280,8 +301,18 @@ void Identifier::begin_step() noexcept {
   x_ref_m_ = 0.0F;
   v_ref_mps_ = 0.0F;
   decelerating_ = false;
+  cruising_ = false;
+  modulated_ = v > v_min;  // the slowest speed's troughs would reach into the Stribeck region
+  // The excitation's peak acceleration within the reference's.
+  const float a_peak = cfg_.excitation_fraction * v * 6.2831853F * cfg_.excitation_hz;
+  modulation_ =
+      a_peak > cfg_.accel_mps2 ? cfg_.excitation_fraction * cfg_.accel_mps2 / a_peak : cfg_.excitation_fraction;
+  cruise_ticks_ = 0;
   at_speed_ticks_ = 0;
   averaging_ = false;
+  run_open_ = pending_open_ = have_last_ = false;
+  const float step_counts = std::floor(cfg_.ls_min_speed_fraction * v * dt_s_ / metres_per_count_);
+  min_step_counts_ = step_counts < 1.0F ? 1 : (step_counts > 1.0e6F ? 1000000 : static_cast<std::int32_t>(step_counts));
   planned_ticks_ = ticks_of(distance_m_ / v + v / cfg_.accel_mps2, 1.0F / dt_s_);
 }
 
@@ -291,7 +322,13 @@ float Identifier::step_ramp(std::int32_t rel_counts) noexcept {
     // command_ is what acted over the last tick; the mass broke away about breakaway_lag_s earlier.
     float fs = std::fabs(command_) - cfg_.ramp_rate_Nps * cfg_.breakaway_lag_s;
     if (fs < 0.0F) fs = 0.0F;
-    (dir_ > 0 ? r_.fs_pos_N : r_.fs_neg_N) = fs;
+    std::uint8_t& n = dir_ > 0 ? r_.breakaways_pos : r_.breakaways_neg;
+    (dir_ > 0 ? fs_pos_ : fs_neg_)[n] = fs;
+    ++n;
+    // The running mean (the figure so far; finish() adds the interval).
+    float sum = 0.0F;
+    for (int i = 0; i < n; ++i) sum += (dir_ > 0 ? fs_pos_ : fs_neg_)[static_cast<std::size_t>(i)];
+    (dir_ > 0 ? r_.fs_pos_N : r_.fs_neg_N) = sum / static_cast<float>(n);
     ++step_;
     stage_ = Stage::wait_rest;
     stage_ticks_ = 0;
@@ -312,12 +349,16 @@ float Identifier::step_move(std::int32_t pos_counts) noexcept {
     decelerating_ = true;
   }
   const std::int32_t along = dir_ > 0 ? diff_counts(pos_counts, start_counts_) : diff_counts(start_counts_, pos_counts);
-  if (averaging_) accumulate(pos_counts);
-  if (averaging_ && (decelerating_ || along >= gate_to_counts_)) end_measurement();
+  if (measured_) regress(pos_counts);
+  if (averaging_ && (decelerating_ || along >= gate_to_counts_)) averaging_ = false;
   if (decelerating_) {
     v_ref_mps_ = v_ref_mps_ > a_dt ? v_ref_mps_ - a_dt : 0.0F;
-  } else {
+  } else if (!cruising_) {
     v_ref_mps_ = v_ref_mps_ + a_dt < speed_mps_ ? v_ref_mps_ + a_dt : speed_mps_;
+    cruising_ = v_ref_mps_ == speed_mps_;
+  } else if (measured_ && modulated_) {  // the excitation
+    const float phase = 6.2831853F * cfg_.excitation_hz * static_cast<float>(++cruise_ticks_) * dt_s_;
+    v_ref_mps_ = speed_mps_ * (1.0F + modulation_ * std::sin(phase));
   }
   x_ref_m_ += v_ref_mps_ * dt_s_;
   if (x_ref_m_ > distance_m_ || (decelerating_ && v_ref_mps_ == 0.0F)) x_ref_m_ = distance_m_;
@@ -333,25 +374,20 @@ float Identifier::step_move(std::int32_t pos_counts) noexcept {
 
   // Settled: settle_time_s in a row with the measured speed inside the band around the constant reference (the
   // mass may still be stuck, or swinging after its break-away, long after the reference reached its speed).
-  const bool in_band = std::fabs(v_mps - speed_mps_) <= cfg_.settle_band * speed_mps_;
-  at_speed_ticks_ = in_band && v_ref_mps_ == speed_mps_ ? at_speed_ticks_ + 1 : 0;
+  const bool in_band = std::fabs(v_mps - v_ref_mps_) <= cfg_.settle_band * speed_mps_;
+  at_speed_ticks_ = in_band && cruising_ ? at_speed_ticks_ + 1 : 0;
   if (measured_ && !decelerating_ && !averaging_ && along >= gate_from_counts_ && along < gate_to_counts_) {
-    if (at_speed_ticks_ >= settle_ticks_) {  // normally long before the gate; if not, the stretch is shorter
-      averaging_ = true;
-      last_avg_counts_ = pos_counts;
-      avg_ticks_ = 0;
-      sum_dx_ = sum_dx2_ = 0;
-      sum_Fdx_ = sum_c_ = 0.0F;
-    }
+    if (at_speed_ticks_ >= settle_ticks_) averaging_ = true;  // normally long before the gate
   }
   if (averaging_) {
     if (command >= command_limit_ || command <= -command_limit_) {
-      abort(IdentAbort::command_limit);  // a saturated loop does not hold the speed: the mean would be wrong
+      abort(IdentAbort::command_limit);  // a saturated loop does not hold the speed
       return 0.0F;
     }
-    avg_command_ = s * command;
   }
   if (x_ref_m_ >= distance_m_) {  // reference arrived: command 0, friction stops the mass within a few um
+    if (measured_) reg_.end_batch();
+    measured_ = false;
     ++step_;
     stage_ = Stage::wait_rest;
     stage_ticks_ = 0;
@@ -361,84 +397,146 @@ float Identifier::step_move(std::int32_t pos_counts) noexcept {
   return command;
 }
 
-// The command of the last tick over the displacement it produced. Weighting by displacement averages the command
-// over the gate's stretch of travel, not its time: where position-dependent friction slows the mass it would weigh
-// more in a time average, by an amount that depends on the speed and so would bias B.
-void Identifier::accumulate(std::int32_t pos_counts) noexcept {
-  const std::int32_t d =
-      dir_ > 0 ? diff_counts(pos_counts, last_avg_counts_) : diff_counts(last_avg_counts_, pos_counts);
-  last_avg_counts_ = pos_counts;
-  const float y = avg_command_ * static_cast<float>(d) - sum_c_;  // Kahan: thousands of ~300 N*count terms
-  const float t = sum_Fdx_ + y;
-  sum_c_ = (t - sum_Fdx_) - y;
-  sum_Fdx_ = t;
-  sum_dx_ += d;
-  sum_dx2_ += static_cast<std::int64_t>(d) * d;
-  ++avg_ticks_;
-}
-
-void Identifier::end_measurement() noexcept {
-  averaging_ = false;
-  measured_ = false;  // one stretch per segment
-  if (avg_ticks_ == 0 || sum_dx_ <= 0) return;
-  Points& pts = dir_ > 0 ? pos_ : neg_;
-  if (pts.n >= kMaxPoints) return;
-  const auto dx = static_cast<float>(sum_dx_);
-  // F = fc + B*v averaged over distance has B times sum(v^2 dt) / sum(v dt): the speed weighted the same way.
-  pts.v_mps[static_cast<std::size_t>(pts.n)] = static_cast<float>(sum_dx2_) * metres_per_count_ / (dt_s_ * dx);
-  pts.F_N[static_cast<std::size_t>(pts.n)] = sum_Fdx_ / dx;
-  ++pts.n;
+// One tick of the rows. A row between two boundaries B' < B is the work-energy balance of the rigid mass,
+//   sum F(j) dp(j) = J (v(B)^2 - v(B')^2) / 2 + B * sum dp(j)^2 / T + fc * |p(B) - p(B')| + sum cogging dp + ...,
+// j = B' .. B-1, dp(j) = p(j+1) - p(j), F(j) the force over that tick (sent delay_ticks_ before). In this form a
+// position-periodic force (cogging) integrates over distance to nearly nothing, where in a balance of momentum over
+// time it would weigh more where it slows the mass, by an amount that depends on the speed, and bias fc and B. The
+// velocities are central differences over +-L = smooth_ticks_ ticks: the count quantisation of v is 1 / (2L) counts per
+// tick, its bias on J negligible. A tick whose displacement is below min_step_counts_ (sticking, the Stribeck region
+// near a stop) ends the run.
+void Identifier::regress(std::int32_t pos_counts) noexcept {
+  // The reference position in counts, relative to the move's start (x_ref_m_ as of the last tick).
+  const double ref = static_cast<double>(dir_) * static_cast<double>(x_ref_m_) / static_cast<double>(metres_per_count_);
+  ref_history_[static_cast<std::size_t>(head_)] = ref;
+  const std::int32_t dp = diff_counts(pos_counts, prev_counts_);
+  const std::int32_t along = dir_ > 0 ? dp : (dp == INT32_MIN ? INT32_MAX : -dp);
+  if (along < min_step_counts_) {
+    run_open_ = pending_open_ = have_last_ = false;
+    return;
+  }
+  if (!run_open_) {
+    run_open_ = true;
+    pending_open_ = have_last_ = false;
+    run_ticks_ = 0;
+    work_ = qr_ = 0.0;
+    q_ = 0;
+    prev_ref_ = ref;
+    return;
+  }
+  const double F = static_cast<double>(forces_[static_cast<std::size_t>((head_ - 1 - delay_ticks_) & (kHistory - 1))]);
+  work_ += F * dp;
+  q_ += static_cast<std::int64_t>(dp) * dp;
+  qr_ += (ref - prev_ref_) * (ref - prev_ref_);
+  prev_ref_ = ref;
+  ++run_ticks_;
+  const auto L = static_cast<std::uint32_t>(smooth_ticks_);
+  const auto M = static_cast<std::uint32_t>(cfg_.ls_window_ticks);
+  const double m = metres_per_count_;
+  const double T = dt_s_;
+  if (pending_open_ && run_ticks_ == pending_tick_ + L) {
+    const double v = static_cast<double>(diff_counts(pos_counts, pending_.p_before)) * m / (2.0 * L * T);
+    const double vr = (ref - pending_.r_before) * m / (2.0 * L * T);
+    const BoundaryValue bv{pending_, v * v, vr * vr};
+    pending_open_ = false;
+    if (have_last_) {
+      const Boundary& a = last_.b;
+      const Boundary& b = bv.b;
+      const int kb = dir_ > 0 ? MotionRegression::kBPos : MotionRegression::kBNeg;
+      const int kc = dir_ > 0 ? MotionRegression::kFcPos : MotionRegression::kFcNeg;
+      MotionRegression::Vector phi{};
+      MotionRegression::Vector z{};
+      phi[MotionRegression::kJ] = 0.5 * (bv.v2 - last_.v2);
+      z[MotionRegression::kJ] = 0.5 * (bv.vr2 - last_.vr2);
+      phi[kb] = static_cast<double>(b.q - a.q) * m * m / T;
+      z[kb] = (b.qr - a.qr) * m * m / T;
+      phi[kc] = std::fabs(static_cast<double>(diff_counts(b.p, a.p))) * m;
+      z[kc] = std::fabs(b.r - a.r) * m;
+      reg_.add(phi, z, (b.work - a.work) * m);
+      row_distance_m_ += phi[kc];
+    }
+    last_ = bv;
+    have_last_ = true;
+  }
+  if (run_ticks_ >= L && (run_ticks_ - L) % M == 0) {
+    pending_ = {pos_counts,
+                ref,
+                history_[static_cast<std::size_t>((head_ - static_cast<int>(L)) & (kHistory - 1))],
+                ref_history_[static_cast<std::size_t>((head_ - static_cast<int>(L)) & (kHistory - 1))],
+                work_,
+                q_,
+                qr_};
+    pending_tick_ = run_ticks_;
+    pending_open_ = true;
+  }
 }
 
 namespace {
 
-struct Line {
-  float fc = 0.0F;
-  float B = 0.0F;
-  float Svv = 0.0F;  // sum of squared speed deviations
-  float SvF = 0.0F;
-  bool ok = false;
-};
-
-// Least squares F = fc + B*v over n points (n <= kMaxPoints: a bounded loop, run once).
-template <std::size_t N>
-Line fit(const std::array<float, N>& v, const std::array<float, N>& F, int n) noexcept {
-  Line l;
-  if (n < 2) return l;
-  float mv = 0.0F;
-  float mF = 0.0F;
+// Mean and 95 % half-width of n break-away forces: Student's t over their spread, plus the systematic part, the
+// whole lag correction (the lag is estimated, not measured). n = 1 gives the systematic part only.
+void mean_ci(const std::array<float, IdentificationConfig::kMaxBreakaways>& x, int n, float systematic, float& mean,
+             float& half) noexcept {
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) sum += static_cast<double>(x[static_cast<std::size_t>(i)]);
+  const double mu = sum / n;
+  double ss = 0.0;
   for (int i = 0; i < n; ++i) {
-    mv += v[static_cast<std::size_t>(i)];
-    mF += F[static_cast<std::size_t>(i)];
+    const double d = static_cast<double>(x[static_cast<std::size_t>(i)]) - mu;
+    ss += d * d;
   }
-  mv /= static_cast<float>(n);
-  mF /= static_cast<float>(n);
-  for (int i = 0; i < n; ++i) {
-    const float dv = v[static_cast<std::size_t>(i)] - mv;
-    l.Svv += dv * dv;
-    l.SvF += dv * (F[static_cast<std::size_t>(i)] - mF);
-  }
-  if (!(l.Svv > 0.0F)) return l;
-  l.B = l.SvF / l.Svv;
-  l.fc = mF - l.B * mv;
-  l.ok = std::isfinite(l.fc) && std::isfinite(l.B);
-  return l;
+  mean = static_cast<float>(mu);
+  half = systematic + (n < 2 ? 0.0F : static_cast<float>(student_t95(n - 1) * std::sqrt(ss / (n - 1) / n)));
 }
 
 }  // namespace
 
 void Identifier::finish() noexcept {
-  const Line p = fit(pos_.v_mps, pos_.F_N, pos_.n);
-  const Line n = fit(neg_.v_mps, neg_.F_N, neg_.n);
-  if (!p.ok || !n.ok || !(p.fc > 0.0F) || !(n.fc > 0.0F)) {
+  const MotionRegression::Fit f = reg_.solve();
+  using R = MotionRegression;
+  const auto th = [&](int i) { return static_cast<float>(f.theta[static_cast<std::size_t>(i)]); };
+  const auto hw = [&](int i) { return static_cast<float>(f.half_width[static_cast<std::size_t>(i)]); };
+  r_.ls_rows = static_cast<std::uint16_t>(f.windows < 65535 ? f.windows : 65535);
+  r_.ls_batches = static_cast<std::uint16_t>(f.batches);
+  if (!f.ok || !(th(R::kFcPos) > 0.0F) || !(th(R::kFcNeg) > 0.0F) || !(th(R::kJ) > 0.0F)) {
     abort(IdentAbort::fit_failed);
     return;
   }
-  r_.fc_pos_N = p.fc;
-  r_.fc_neg_N = n.fc;
-  r_.B_pos_Nspm = p.B;
-  r_.B_neg_Nspm = n.B;
-  r_.B_Nspm = (p.SvF + n.SvF) / (p.Svv + n.Svv);
+  r_.J_kg = th(R::kJ);
+  r_.fc_pos_N = th(R::kFcPos);
+  r_.fc_neg_N = th(R::kFcNeg);
+  r_.B_pos_Nspm = th(R::kBPos);
+  r_.B_neg_Nspm = th(R::kBNeg);
+  r_.B_Nspm = static_cast<float>(f.B);
+  const float lag_N = cfg_.ramp_rate_Nps * (cfg_.breakaway_lag_s + dt_s_);
+  mean_ci(fs_pos_, r_.breakaways_pos, lag_N, r_.fs_pos_N, r_.fs_pos_ci_N);
+  mean_ci(fs_neg_, r_.breakaways_neg, lag_N, r_.fs_neg_N, r_.fs_neg_ci_N);
+  // The intervals: the fit's statistical half-width and a systematic allowance for what the rigid model leaves out,
+  // combined in quadrature (as GUM combines type A and type B uncertainties). The allowances are the largest errors
+  // measured on noise-free plants (`axis-sim identify --benchmark-random 100`, docs/compensation.md): the sampling of
+  // the work-energy balance, 0.5 % of J and 0.1 % of fc; and the Stribeck term left at the slowest speed v1 for a
+  // Stribeck velocity up to stribeck_velocity_max_mps, (fs - fc) exp(-(v1/vs)^2), which reads as a slope over the
+  // speeds v1..v2 (on B) and extrapolates to v = 0 (on fc, times v2 / (v2 - v1)).
+  float v1 = cfg_.speeds_mps[0];
+  float v2 = v1;
+  for (int i = 1; i < cfg_.speed_count; ++i) {
+    const float v = cfg_.speeds_mps[static_cast<std::size_t>(i)];
+    v1 = v < v1 ? v : v1;
+    v2 = v > v2 ? v : v2;
+  }
+  const float ratio = v1 / cfg_.stribeck_velocity_max_mps;
+  const float tail = std::exp(-ratio * ratio);
+  const auto quad = [](float a, float b) { return std::sqrt(a * a + b * b); };
+  const auto stribeck = [&](float fs, float fc) { return (fs > fc ? fs - fc : 0.0F) * tail; };
+  const float str_pos = stribeck(r_.fs_pos_N, r_.fc_pos_N);
+  const float str_neg = stribeck(r_.fs_neg_N, r_.fc_neg_N);
+  r_.J_ci_kg = quad(hw(R::kJ), 0.005F * r_.J_kg);
+  r_.fc_pos_ci_N = quad(hw(R::kFcPos), 0.001F * r_.fc_pos_N + str_pos * v2 / (v2 - v1));
+  r_.fc_neg_ci_N = quad(hw(R::kFcNeg), 0.001F * r_.fc_neg_N + str_neg * v2 / (v2 - v1));
+  r_.B_pos_ci_Nspm = quad(hw(R::kBPos), str_pos / (v2 - v1));
+  r_.B_neg_ci_Nspm = quad(hw(R::kBNeg), str_neg / (v2 - v1));
+  r_.B_ci_Nspm = quad(static_cast<float>(f.B_half_width), (str_pos > str_neg ? str_pos : str_neg) / (v2 - v1));
+  r_.residual_rms_N = static_cast<float>(f.residual_rms * f.windows / row_distance_m_);
   // The recommendation; f_o cannot exceed what the axis can command in operation.
   const float mo = 1.0F + cfg_.margin_o;
   const float mu = 1.0F - cfg_.margin_u;
@@ -449,7 +547,7 @@ void Identifier::finish() noexcept {
   r_.eq5_eq6_hold = r_.fo_pos_N >= mo * r_.fs_pos_N && r_.fo_neg_N >= mo * r_.fs_neg_N &&
                     r_.fu_pos_N <= mu * r_.fc_pos_N && r_.fu_neg_N <= mu * r_.fc_neg_N && r_.fu_pos_N >= 0.0F &&
                     r_.fu_neg_N >= 0.0F;
-  if (!std::isfinite(r_.B_Nspm)) {
+  if (!std::isfinite(r_.B_Nspm) || !std::isfinite(r_.J_kg)) {
     abort(IdentAbort::non_finite);
     return;
   }

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,7 @@
 #include "options.hpp"
 #include "python_script.hpp"
 #include "scenario.hpp"
+#include "sim_hal/sim_axis.hpp"
 #include "sim_hal/sim_drive.hpp"
 #include "sweep_grid.hpp"
 #include "sweep_run.hpp"
@@ -29,13 +31,18 @@ IdentifyRun run_identification(const SimConfig& cfg, const IdentificationConfig&
                                double max_s) {
   if (const std::string err = check(cfg); !err.empty()) throw std::invalid_argument(err);
   const bool ideal = cfg.sensor == "ideal";
-  sim_hal::Plant plant(cfg.plant);
   sim_hal::SimDriveParams dp;
   dp.metres_per_count = ideal ? cfg.ideal_resolution_m : cfg.encoder_resolution_m;
   dp.torque_limit = cfg.torque_limit;
   dp.report_velocity = ideal;
   dp.delay_ticks = cfg.drive_delay_ticks;
-  sim_hal::SimDrive drive(plant, dp);
+  // The plant of --plant and the disturbances (the default is the rigid Plant, exactly as before).
+  sim_hal::SimAxis sim(cfg.plant, plant_model(cfg), dp);
+  sim_hal::SimDrive& drive = sim.drive();
+  const auto truth = [&] {
+    if (const sim_hal::Plant* p = sim.rigid_plant()) return p->state();
+    return sim.axis_plant()->motor();
+  };
   firmware::axis::Axis axis(drive);
   if (axis.configure(to_axis_params(cfg)) != firmware::axis::ParamError::ok) {
     throw std::invalid_argument("firmware refused the parameters");
@@ -43,17 +50,18 @@ IdentifyRun run_identification(const SimConfig& cfg, const IdentificationConfig&
 
   IdentifyRun run;
   const double dt = 1.0 / cfg.control_rate_hz;
-  const double x0 = plant.state().x_m;
+  const double x0 = truth().x_m;
   const auto n_max = static_cast<long>(std::ceil(max_s * cfg.control_rate_hz));
   axis.start_identification(id);
   long k = 0;
   for (; k < n_max && axis.state() == firmware::axis::AxisState::identifying; ++k) {
-    const double x = plant.state().x_m - x0;
+    const sim_hal::PlantState t = truth();
+    const double x = t.x_m - x0;
     run.travel_min_m = std::min(run.travel_min_m, x);
     run.travel_max_m = std::max(run.travel_max_m, x);
     axis.tick();
     run.max_abs_command = std::max(run.max_abs_command, std::fabs(drive.command()));
-    if (observe) observe(plant, axis, drive.command());
+    if (observe) observe(t, axis, drive.command());
     drive.advance(dt);
   }
   if (axis.state() == firmware::axis::AxisState::identifying) axis.abort_identification();  // out of time
@@ -73,7 +81,7 @@ IdentifyErrors identify_errors(const sim_hal::PlantParams& p, const Identificati
   const double kt = p.Kt;
   return {pct(r.fs_pos_N, f.fs_pos_N / kt), pct(r.fs_neg_N, f.fs_neg_N / kt), pct(r.fc_pos_N, f.fc_pos_N / kt),
           pct(r.fc_neg_N, f.fc_neg_N / kt), pct(r.B_pos_Nspm, p.B_Nspm / kt), pct(r.B_neg_Nspm, p.B_Nspm / kt),
-          pct(r.B_Nspm, p.B_Nspm / kt)};
+          pct(r.B_Nspm, p.B_Nspm / kt),     pct(r.J_kg, p.J_kg / kt)};
 }
 
 bool recommendation_holds(const sim_hal::PlantParams& p, const IdentificationResult& r) {
@@ -100,6 +108,33 @@ std::vector<sim_hal::PlantParams> benchmark_plants(const sim_hal::PlantParams& b
   return out;
 }
 
+// Random plants around cfg's: the mass, the damping, the friction per direction and its Stribeck velocity, the
+// cogging period and the disturbances' seed drawn per plant; the disturbance amplitudes are cfg's (--cogging,
+// --torque-noise, --load-random, ...).
+std::vector<SimConfig> random_plants(const SimConfig& cfg, int n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const auto uni = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  const auto log_uni = [&](double lo, double hi) { return std::exp(uni(std::log(lo), std::log(hi))); };
+  std::vector<SimConfig> out;
+  for (int i = 0; i < n; ++i) {
+    SimConfig c = cfg;
+    auto& p = c.plant;
+    p.J_kg = uni(1.5, 3.0);
+    p.B_Nspm = log_uni(0.5, 5.0);
+    auto& f = p.friction;
+    f.fc_pos_N = uni(5.0, 10.0);
+    f.fs_pos_N = f.fc_pos_N * uni(1.1, 2.3);
+    const double neg = uni(0.85, 1.15);
+    f.fc_neg_N = f.fc_pos_N * neg;
+    f.fs_neg_N = f.fs_pos_N * neg;
+    f.stribeck_velocity_mps = log_uni(1e-3, 1e-2);
+    c.disturbances.cogging_period_m = uni(0.5e-3, 2e-3);
+    c.disturbances.seed = seed * 1000003ULL + static_cast<std::uint64_t>(i) + 1;
+    out.push_back(c);
+  }
+  return out;
+}
+
 namespace {
 
 void print_help() {
@@ -122,6 +157,9 @@ void print_help() {
       "  --lag S               expected break-away-to-detection lag, subtracted as ramp-rate*lag [default %g]\n"
       "  --speeds LIST         segment speeds, m/s, comma separated, 2 to 4 distinct [default %g,%g]\n"
       "  --repeats N           segments per speed and direction, 1 or 2 [default %d]\n"
+      "  --breakaways N        break-away ramps per direction, 1 to 4 (fs is their mean) [default %d]\n"
+      "  --ls-window TICKS     ticks per row of the least-squares fit of J, B, fc [default %d]\n"
+      "  --ls-min-speed X      rows only while faster than X times the segment's speed [default %g]\n"
       "  --accel M/S2          reference acceleration of a segment [default %g]\n"
       "  --settle S            time within %g %% of the speed before averaging [default %g]\n"
       "  --max-command N       |command| limit during identification (and the torque limit) [default %g]\n"
@@ -131,15 +169,25 @@ void print_help() {
       "                        fs > fc, -x scaled by 1, 0.9, 1.1 and clipped to +-20 %%, Stribeck velocity 1e-3 and\n"
       "                        1e-2 m/s) and report the worst %% error per quantity against the target (fs and fc\n"
       "                        within 5 %%, B within 10 %%); exit status 1 if missed or a run aborted\n"
+      "  --benchmark-random N  run over N random plants (J 1.5..3 kg, B 0.5..5 N*s/m, fc+ 5..10 N, fs/fc 1.1..2.3,\n"
+      "                        -x scaled by 0.85..1.15, vs 1e-3..1e-2 m/s, cogging period 0.5..2 mm, each its own\n"
+      "                        disturbance seed) with the disturbance amplitudes given (--cogging, --torque-noise,\n"
+      "                        --load-random, ...): worst and 95th percentile |error|, median 95 %% interval and\n"
+      "                        how often the interval covers the truth, per quantity; exit status 1 if a target is\n"
+      "                        missed (|error| within 5 %% for fs, fc, 10 %% for B, J; coverage at least 95 %%)\n"
+      "  --benchmark-seed S    the random plants' seed [default 1]\n"
       "  --check-steps         also run the benchmark's 12 steps (axis-sim sweep) on the identified plant(s) with\n"
       "                        the recommended f_o, f_u and with the paper's 19.5/5, compensators proposed and\n"
       "                        proposed-sampled, and compare the verdicts (table output only)\n"
       "  --json                one JSON object: status, reason, true_*, measured_*, error_pct_* (fs_pos_N, fs_neg_N,\n"
-      "                        fc_pos_N, fc_neg_N, B_pos_Nspm, B_neg_Nspm, B_Nspm), recommended_fo_pos_N, _fo_neg_N,\n"
+      "                        fc_pos_N, fc_neg_N, B_pos_Nspm, B_neg_Nspm, B_Nspm, J_kg), ci95_* (95 %% interval\n"
+      "                        half-widths), recommended_fo_pos_N, _fo_neg_N,\n"
       "                        _fu_pos_N, _fu_neg_N, margin_o, margin_u, eq5_eq6_hold (with the margins, measured\n"
       "                        values), eq5_eq6_hold_true_plant, duration_s, travel_min_m, travel_max_m; with\n"
       "                        --benchmark-sets: sets, aborted, recommendation_holds, worst_error_pct_*, target_met,\n"
-      "                        max_duration_s, max_travel_m\n"
+      "                        max_duration_s, max_travel_m; with --benchmark-random: plants, aborted, seed,\n"
+      "                        quantities.NAME.{worst_error_pct, p95_error_pct, median_ci95_pct, coverage_pct,\n"
+      "                        target_pct, met}, target_met, max_duration_s\n"
       "\n"
       "The plant, sensor and drive parameters of axis-sim run apply (axis-sim --help), e.g. --fs-pos, --fc-neg,\n"
       "--stribeck-velocity, --B, --J, --encoder-resolution, --torque-limit, --control-rate, --Kp and --Kd (the\n"
@@ -149,10 +197,10 @@ void print_help() {
       "exit status: 0 done, 2 bad usage or parameters, 1 the identification aborted (or missed the target).\n",
       static_cast<double>(d.travel_window_m), static_cast<double>(d.brake_margin_m),
       static_cast<double>(d.ramp_rate_Nps), d.motion_threshold_counts, static_cast<double>(d.breakaway_lag_s),
-      static_cast<double>(d.speeds_mps[0]), static_cast<double>(d.speeds_mps[1]), d.repeats,
-      static_cast<double>(d.accel_mps2), 100.0 * static_cast<double>(d.settle_band),
-      static_cast<double>(d.settle_time_s), static_cast<double>(d.max_command), static_cast<double>(d.margin_o),
-      static_cast<double>(d.margin_u));
+      static_cast<double>(d.speeds_mps[0]), static_cast<double>(d.speeds_mps[1]), d.repeats, d.breakaway_repeats,
+      d.ls_window_ticks, static_cast<double>(d.ls_min_speed_fraction), static_cast<double>(d.accel_mps2),
+      100.0 * static_cast<double>(d.settle_band), static_cast<double>(d.settle_time_s),
+      static_cast<double>(d.max_command), static_cast<double>(d.margin_o), static_cast<double>(d.margin_u));
 }
 
 bool parse_number(const std::string& s, double& out) {
@@ -164,6 +212,8 @@ struct IdentifyOptions {
   IdentificationConfig id;
   bool benchmark = false;
   bool check_steps = false;
+  int random_plants = 0;  // --benchmark-random N
+  std::uint64_t random_seed = 1;
 };
 
 // Takes the identification's own flags out of argv (into id) and leaves the rest for parse_options.
@@ -182,9 +232,10 @@ std::string take_identify_flags(int argc, char** argv, IdentifyOptions& o, std::
       value = a.substr(eq + 1);
       has_value = true;
     }
-    static const char* const kOwn[] = {"--window", "--brake-margin", "--ramp-rate", "--threshold",
-                                       "--lag",    "--speeds",       "--repeats",   "--accel",
-                                       "--settle", "--max-command",  "--margin-o",  "--margin-u"};
+    static const char* const kOwn[] = {
+        "--window",     "--brake-margin", "--ramp-rate",    "--threshold",        "--lag",           "--speeds",
+        "--repeats",    "--accel",        "--settle",       "--max-command",      "--margin-o",      "--margin-u",
+        "--breakaways", "--ls-window",    "--ls-min-speed", "--benchmark-random", "--benchmark-seed"};
     if (std::find_if(std::begin(kOwn), std::end(kOwn), [&](const char* k) { return name == k; }) == std::end(kOwn)) {
       rest.push_back(argv[i]);
       continue;
@@ -218,9 +269,23 @@ std::string take_identify_flags(int argc, char** argv, IdentifyOptions& o, std::
     if (name == "--max-command") id.max_command = f;
     if (name == "--margin-o") id.margin_o = f;
     if (name == "--margin-u") id.margin_u = f;
-    if (name == "--threshold" || name == "--repeats") {
+    if (name == "--ls-min-speed") id.ls_min_speed_fraction = f;
+    if (name == "--threshold" || name == "--repeats" || name == "--breakaways" || name == "--ls-window" ||
+        name == "--benchmark-random" || name == "--benchmark-seed") {
       if (x != std::floor(x) || std::fabs(x) > 1e6) return name + ": not an integer: '" + value + "'";
-      (name == "--threshold" ? id.motion_threshold_counts : id.repeats) = static_cast<int>(x);
+      const int n = static_cast<int>(x);
+      if (name == "--threshold") id.motion_threshold_counts = n;
+      if (name == "--repeats") id.repeats = n;
+      if (name == "--breakaways") id.breakaway_repeats = n;
+      if (name == "--ls-window") id.ls_window_ticks = n;
+      if (name == "--benchmark-random") {
+        if (n < 1) return "--benchmark-random: at least 1 plant";
+        o.random_plants = n;
+      }
+      if (name == "--benchmark-seed") {
+        if (n < 0) return "--benchmark-seed: not negative";
+        o.random_seed = static_cast<std::uint64_t>(n);
+      }
     }
   }
   return {};
@@ -230,19 +295,22 @@ struct Quantity {
   const char* name;
   const char* unit;
   double truth, measured, error_pct;
+  double ci = 0.0;  // the 95 % confidence half-width (0: none)
+  [[nodiscard]] bool covered() const { return std::fabs(measured - truth) <= ci; }
 };
 
 std::vector<Quantity> quantities(const sim_hal::PlantParams& p, const IdentificationResult& r) {
   const IdentifyErrors e = identify_errors(p, r);
   const auto& f = p.friction;
   const double kt = p.Kt;
-  return {{"fs_pos_N", "N", f.fs_pos_N / kt, r.fs_pos_N, e.fs_pos},
-          {"fs_neg_N", "N", f.fs_neg_N / kt, r.fs_neg_N, e.fs_neg},
-          {"fc_pos_N", "N", f.fc_pos_N / kt, r.fc_pos_N, e.fc_pos},
-          {"fc_neg_N", "N", f.fc_neg_N / kt, r.fc_neg_N, e.fc_neg},
-          {"B_pos_Nspm", "N*s/m", p.B_Nspm / kt, r.B_pos_Nspm, e.B_pos},
-          {"B_neg_Nspm", "N*s/m", p.B_Nspm / kt, r.B_neg_Nspm, e.B_neg},
-          {"B_Nspm", "N*s/m", p.B_Nspm / kt, r.B_Nspm, e.B}};
+  return {{"fs_pos_N", "N", f.fs_pos_N / kt, r.fs_pos_N, e.fs_pos, r.fs_pos_ci_N},
+          {"fs_neg_N", "N", f.fs_neg_N / kt, r.fs_neg_N, e.fs_neg, r.fs_neg_ci_N},
+          {"fc_pos_N", "N", f.fc_pos_N / kt, r.fc_pos_N, e.fc_pos, r.fc_pos_ci_N},
+          {"fc_neg_N", "N", f.fc_neg_N / kt, r.fc_neg_N, e.fc_neg, r.fc_neg_ci_N},
+          {"B_pos_Nspm", "N*s/m", p.B_Nspm / kt, r.B_pos_Nspm, e.B_pos, r.B_pos_ci_Nspm},
+          {"B_neg_Nspm", "N*s/m", p.B_Nspm / kt, r.B_neg_Nspm, e.B_neg, r.B_neg_ci_Nspm},
+          {"B_Nspm", "N*s/m", p.B_Nspm / kt, r.B_Nspm, e.B, r.B_ci_Nspm},
+          {"J_kg", "kg", p.J_kg / kt, r.J_kg, e.J, r.J_ci_kg}};
 }
 
 // The robustness benchmark's step verdicts (sweep_stats.hpp) on one plant, for the recommended design and for the
@@ -309,6 +377,7 @@ int single(const Options& o, const IdentificationConfig& id, bool steps) {
     for (const auto& x : q) j[std::string("true_") + x.name] = json_number(x.truth, 6);
     for (const auto& x : q) j[std::string("measured_") + x.name] = json_number(x.measured, 6);
     for (const auto& x : q) j[std::string("error_pct_") + x.name] = json_number(x.error_pct, 4);
+    for (const auto& x : q) j[std::string("ci95_") + x.name] = json_number(x.ci, 4);
     j["recommended_fo_pos_N"] = json_number(r.fo_pos_N, 6);
     j["recommended_fo_neg_N"] = json_number(r.fo_neg_N, 6);
     j["recommended_fu_pos_N"] = json_number(r.fu_pos_N, 6);
@@ -334,10 +403,15 @@ int single(const Options& o, const IdentificationConfig& id, bool steps) {
                 run.travel_min_m * 1e3, run.travel_max_m * 1e3);
     return 1;
   }
-  std::printf("%-12s %7s %11s %11s %9s\n", "quantity", "unit", "true", "measured", "error");
+  std::printf("%-12s %7s %11s %11s %11s %9s\n", "quantity", "unit", "true", "measured", "95 % CI +-", "error");
   for (const auto& x : q) {
-    std::printf("%-12s %7s %11.4f %11.4f %+8.2f %%\n", x.name, x.unit, x.truth, x.measured, x.error_pct);
+    std::printf("%-12s %7s %11.4f %11.4f %11.4f %+8.2f %%%s\n", x.name, x.unit, x.truth, x.measured, x.ci, x.error_pct,
+                x.covered() ? "" : "  (truth outside the interval)");
   }
+  std::printf("least squares: %u rows in %u batches, residual %.4f N rms; fs from %u + %u ramps\n",
+              static_cast<unsigned>(r.ls_rows), static_cast<unsigned>(r.ls_batches),
+              static_cast<double>(r.residual_rms_N), static_cast<unsigned>(r.breakaways_pos),
+              static_cast<unsigned>(r.breakaways_neg));
   std::printf("recommended (margin_o %.0f %%, margin_u %.0f %%): fo+ %.3f  fo- %.3f  fu+ %.3f  fu- %.3f N\n",
               100.0 * r.margin_o, 100.0 * r.margin_u, static_cast<double>(r.fo_pos_N), static_cast<double>(r.fo_neg_N),
               static_cast<double>(r.fu_pos_N), static_cast<double>(r.fu_neg_N));
@@ -356,8 +430,8 @@ int single(const Options& o, const IdentificationConfig& id, bool steps) {
 int benchmark(const Options& o, const IdentificationConfig& id, bool steps) {
   StepCheck sc;
   const auto plants = benchmark_plants(o.cfg.plant);
-  std::vector<double> worst(7, 0.0);
-  std::vector<Quantity> worst_q(7, Quantity{"", "", 0, 0, 0});
+  std::vector<double> worst(8, 0.0);
+  std::vector<Quantity> worst_q(8, Quantity{"", "", 0, 0, 0});
   std::size_t aborted = 0, holds = 0;
   double max_duration = 0.0, max_travel = 0.0;
   for (const auto& p : plants) {
@@ -409,6 +483,81 @@ int benchmark(const Options& o, const IdentificationConfig& id, bool steps) {
   return met ? 0 : 1;
 }
 
+// Targets: fs and fc within 5 %, B and J within 10 %; the intervals cover the truth in 95 % of the plants.
+double target_pct(const std::string& name) { return name[0] == 'f' ? 5.0 : 10.0; }
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
+  return v[std::min(k, v.size() - 1)];
+}
+
+int benchmark_random(const Options& o, const IdentifyOptions& io) {
+  const auto configs = random_plants(o.cfg, io.random_plants, io.random_seed);
+  const auto names = quantities(o.cfg.plant, IdentificationResult{});
+  const std::size_t nq = names.size();
+  std::vector<std::vector<double>> err(nq), ci(nq);
+  std::vector<std::size_t> covered(nq, 0);
+  std::size_t aborted = 0;
+  double max_duration = 0.0;
+  for (const SimConfig& c : configs) {
+    const IdentifyRun run = run_identification(c, io.id);
+    if (run.result.status != IdentStatus::done) {
+      ++aborted;
+      continue;
+    }
+    max_duration = std::max(max_duration, run.duration_s);
+    const auto q = quantities(c.plant, run.result);
+    for (std::size_t i = 0; i < nq; ++i) {
+      err[i].push_back(std::fabs(q[i].error_pct));
+      ci[i].push_back(100.0 * q[i].ci / q[i].truth);
+      covered[i] += q[i].covered() ? 1 : 0;
+    }
+  }
+  const std::size_t done = configs.size() - aborted;
+  bool met = aborted == 0 && done > 0;
+  Json j{{"plants", configs.size()}, {"aborted", aborted}, {"seed", io.random_seed}};
+  Json per = Json::object();
+  for (std::size_t i = 0; i < nq; ++i) {
+    const double worst = percentile(err[i], 1.0);
+    const double coverage = done ? 100.0 * static_cast<double>(covered[i]) / static_cast<double>(done) : 0.0;
+    const bool ok = worst <= target_pct(names[i].name) && coverage >= 95.0;
+    met = met && ok;
+    per[names[i].name] = {{"worst_error_pct", json_number(worst, 4)},
+                          {"p95_error_pct", json_number(percentile(err[i], 0.95), 4)},
+                          {"median_ci95_pct", json_number(percentile(ci[i], 0.5), 4)},
+                          {"coverage_pct", json_number(coverage, 4)},
+                          {"target_pct", target_pct(names[i].name)},
+                          {"met", ok}};
+  }
+  j["quantities"] = per;
+  j["target_met"] = met;
+  j["max_duration_s"] = json_number(max_duration, 6);
+  if (o.json) {
+    std::fputs((tools_common::json_text(j) + "\n").c_str(), stdout);
+    return met ? 0 : 1;
+  }
+  const auto& d = o.cfg.disturbances;
+  std::printf(
+      "axis-sim identify --benchmark-random %d (seed %llu): %zu plants, %zu aborted; J 1.5..3 kg, B 0.5..5 N*s/m,\n"
+      "fc+ 5..10 N, fs/fc 1.1..2.3, -x x0.85..1.15, vs 1e-3..1e-2 m/s, cogging period 0.5..2 mm; disturbances:\n"
+      "cogging %g N, torque noise %g N, load random %g N at %g Hz, load step %g N\n",
+      io.random_plants, static_cast<unsigned long long>(io.random_seed), configs.size(), aborted, d.cogging_N,
+      d.torque_noise_N, d.load_random_N, d.load_random_bandwidth_Hz, d.load_step_N);
+  std::printf("%-12s %12s %12s %12s %10s   %s\n", "quantity", "worst |err|", "95th |err|", "median CI", "coverage",
+              "target");
+  for (std::size_t i = 0; i < nq; ++i) {
+    const auto& x = per[names[i].name];
+    std::printf("%-12s %10.2f %% %10.2f %% %10.2f %% %8.1f %%   %s (|err| <= %.0f %%, coverage >= 95 %%)\n",
+                names[i].name, x["worst_error_pct"].get<double>(), x["p95_error_pct"].get<double>(),
+                x["median_ci95_pct"].get<double>(), x["coverage_pct"].get<double>(),
+                x["met"].get<bool>() ? "met" : "MISSED", target_pct(names[i].name));
+  }
+  std::printf("longest run %.2f s; target %s\n", max_duration, met ? "met" : "MISSED");
+  return met ? 0 : 1;
+}
+
 }  // namespace
 
 int identify_main(int argc, char** argv) {
@@ -432,6 +581,7 @@ int identify_main(int argc, char** argv) {
     return 2;
   }
   try {
+    if (io.random_plants > 0) return benchmark_random(o, io);
     return io.benchmark ? benchmark(o, io.id, io.check_steps) : single(o, io.id, io.check_steps);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "axis-sim identify: %s\n", e.what());

@@ -2,6 +2,7 @@
 // simulated plant, and its accuracy over the robustness benchmark's friction sets.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -19,8 +20,9 @@ struct IdentifyRun {
   double max_abs_command = 0.0;  // largest |command| the firmware sent
 };
 
-// Called after every tick with the plant (before it advances) and the command just sent.
-using TickObserver = std::function<void(const sim_hal::Plant&, const firmware::axis::Axis&, double command)>;
+// Called after every tick with the true state of the plant's motor mass (the rigid plant's one mass) before it
+// advances, and the command just sent.
+using TickObserver = std::function<void(const sim_hal::PlantState& truth, const firmware::axis::Axis&, double command)>;
 
 // Runs the identification on the plant of cfg (sensor, drive and axis parameters as `axis-sim run` builds them),
 // until it is done or aborted, or max_s of simulated time. Throws std::invalid_argument on a bad cfg.
@@ -29,7 +31,7 @@ IdentifyRun run_identification(const SimConfig& cfg, const firmware::axis::Ident
 
 // Percent errors of the measurement against the plant (friction in command units: divided by Kt).
 struct IdentifyErrors {
-  double fs_pos = 0.0, fs_neg = 0.0, fc_pos = 0.0, fc_neg = 0.0, B_pos = 0.0, B_neg = 0.0, B = 0.0;
+  double fs_pos = 0.0, fs_neg = 0.0, fc_pos = 0.0, fc_neg = 0.0, B_pos = 0.0, B_neg = 0.0, B = 0.0, J = 0.0;
 };
 IdentifyErrors identify_errors(const sim_hal::PlantParams& plant, const firmware::axis::IdentificationResult& r);
 
@@ -38,6 +40,11 @@ bool recommendation_holds(const sim_hal::PlantParams& plant, const firmware::axi
 
 // The robustness benchmark's plants (sweep_grid.hpp's friction sets times its Stribeck velocities) on base's plant.
 std::vector<sim_hal::PlantParams> benchmark_plants(const sim_hal::PlantParams& base);
+
+// `--benchmark-random`'s plants: cfg with the mass, the damping, the friction per direction, its Stribeck velocity,
+// the cogging period and the disturbances' seed drawn per plant (identify.cpp gives the ranges); the disturbance
+// amplitudes are cfg's. The same seed gives the same plants.
+std::vector<SimConfig> random_plants(const SimConfig& cfg, int n, std::uint64_t seed);
 
 // argv[1] is "identify". Returns the exit status: 0 ok, 2 bad usage, 1 the identification failed.
 int identify_main(int argc, char** argv);

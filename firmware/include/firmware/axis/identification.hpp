@@ -1,20 +1,26 @@
-// Friction identification: the axis measures its own friction on command, and recommends f_o and f_u for Eq. (4).
+// Friction identification: the axis measures its own friction and mass on command, and recommends f_o and f_u for
+// Eq. (4).
 //
 // Break-away force per direction: from rest, the command ramps slowly until the position has moved by
-// motion_threshold_counts; fs is the command then in force, less the ramp over the expected detection lag.
-// Coulomb friction and viscous damping per direction: constant-velocity segments at two or more speeds, back and forth
-// inside the travel window, held by a velocity PI; the command averaged over the same stretch of travel (the gate, the
-// steady part of every segment) against the speed from the count displacement is fitted with F = fc + B*v.
+// motion_threshold_counts; fs is the command then in force, less the ramp over the expected detection lag. The ramps
+// alternate +x, -x, breakaway_repeats times each (the later ones from a preload); fs is their mean, its confidence
+// interval Student's t over their spread.
+// Mass, Coulomb friction and viscous damping per direction: constant-velocity segments at two or more speeds, back and
+// forth inside the travel window, held by a velocity PI. Every stretch of ls_window_ticks ticks in which the mass
+// moves faster than ls_min_speed_fraction of the segment's speed (no sticking, no Stribeck region) is one row of a
+// least-squares fit of J*a + B*v + fc*sgn(v) = F (ident_regression.hpp), exact for a rigid mass under the drive's
+// zero-order hold; the accelerations of the segments identify J, their constant speeds fc and B.
 // Recommendation: f_o = (1 + margin_o) * fs, f_u = (1 - margin_u) * fc per direction, which satisfies Eqs. (5) and (6)
 // with that margin (see IdentificationConfig for the defaults and why).
 //
 // A state machine advanced once per tick by the axis: bounded work per tick, no heap, no I/O. Forces are in command
-// units (N with Kt = 1, as the compensator's f_o and f_u are).
+// units (N with Kt = 1, as the compensator's f_o and f_u are), the mass in command units per m/s^2 (kg with Kt = 1).
 #pragma once
 
 #include <array>
 #include <cstdint>
 
+#include "firmware/axis/ident_regression.hpp"
 #include "firmware/axis/params.hpp"
 
 namespace firmware::axis {
@@ -22,6 +28,7 @@ namespace firmware::axis {
 struct IdentificationConfig {
   static constexpr int kMaxSpeeds = 4;
   static constexpr int kMaxRepeats = 2;
+  static constexpr int kMaxBreakaways = 4;
 
   // Break-away. At 5 N/s and 1 kHz one ramp step is 0.005 N, 0.04 % of 13 N; the detection lag (the mass needs some
   // ms to cover the threshold after breaking away) costs about 0.05 N more, which breakaway_lag_s takes back.
@@ -31,6 +38,11 @@ struct IdentificationConfig {
   // about as cbrt(J * threshold / ramp rate); left uncorrected it errs high (+0.7 % at worst), the safe side for f_o.
   float breakaway_lag_s = 0.01F;
   float rest_time_s = 0.1F;  // no count change for this long means at rest
+  // Ramps per direction (1..4), alternating +x and -x. Each later ramp of a direction starts from breakaway_preload
+  // times that direction's first fs, which takes 80 % of its time off; a mass that breaks away at once under the
+  // preload is a measurement too (the break-away force there is lower: cogging, a load force).
+  int breakaway_repeats = 3;
+  float breakaway_preload = 0.8F;
   // Constant-velocity segments. The speeds are well above the Stribeck velocity: at 30 mm/s and vs = 1e-2 m/s the
   // Stribeck term is exp(-9) = 1e-4 of (fs - fc). At least two distinct speeds.
   std::array<float, kMaxSpeeds> speeds_mps{0.03F, 0.06F, 0.0F, 0.0F};
@@ -46,6 +58,22 @@ struct IdentificationConfig {
   // The velocity loop's count difference spans this long (rounded to 1..15 ticks): long enough that one count of
   // quantisation is small in the command, short against the loop's time constant (17 ms with the paper's gains).
   float velocity_window_s = 0.004F;
+  // Least squares: rows of this many ticks (2..200; 20 ms: a velocity change over the row of tens of counts), taken
+  // while every tick's displacement is above ls_min_speed_fraction of the segment's speed (0.6: at vs = 1e-2 m/s and
+  // 30 mm/s the Stribeck term is then below 4 % of fs - fc).
+  int ls_window_ticks = 20;
+  float ls_min_speed_fraction = 0.6F;
+  // The excitation: at its constant speed a measured segment's reference speed is modulated by
+  // excitation_fraction * sin(2 pi excitation_hz t), so that its whole stretch of travel identifies J, not only the
+  // starts and stops. 5 Hz sits between a slow load force (about 1 Hz) and the velocity loop's bandwidth; 25 % keeps
+  // the speed above ls_min_speed_fraction. The slowest speed is not modulated: at 30 mm/s its troughs (22 mm/s)
+  // would reach into the Stribeck region of vs = 1e-2 m/s (0.7 % of fs - fc, and B is 0.5 % of the friction). The peak
+  // acceleration (excitation_fraction * speed * 2 pi excitation_hz, 0.47 m/s^2 at 60 mm/s) is held to accel_mps2 by a
+  // smaller fraction at a faster speed. 0: off.
+  float excitation_fraction = 0.25F;
+  // The largest Stribeck velocity the intervals allow for (the Stribeck term left at the slowest speed).
+  float stribeck_velocity_max_mps = 0.01F;
+  float excitation_hz = 5.0F;
   // Safety. The position stays within +-travel_window_m of where the identification started: segments turn
   // 2*brake_margin_m inside it, and the run aborts (command 0) once the position is brake_margin_m from its edge.
   float travel_window_m = 0.03F;
@@ -113,6 +141,21 @@ struct IdentificationResult {
   float B_pos_Nspm = 0.0F;
   float B_neg_Nspm = 0.0F;
   float B_Nspm = 0.0F;  // common slope of both directions (separate intercepts)
+  float J_kg = 0.0F;    // the moving mass, command units per m/s^2
+  // 95 % confidence half-widths (the estimate +- this), same units.
+  float fs_pos_ci_N = 0.0F;
+  float fs_neg_ci_N = 0.0F;
+  float fc_pos_ci_N = 0.0F;
+  float fc_neg_ci_N = 0.0F;
+  float B_pos_ci_Nspm = 0.0F;
+  float B_neg_ci_Nspm = 0.0F;
+  float B_ci_Nspm = 0.0F;
+  float J_ci_kg = 0.0F;
+  float residual_rms_N = 0.0F;      // of the fit: a row's work residual over the rows' mean distance (N)
+  std::uint16_t ls_rows = 0;        // rows (windows) of the fit
+  std::uint16_t ls_batches = 0;     // batches of rows the intervals take as independent
+  std::uint8_t breakaways_pos = 0;  // ramps that measured fs, per direction
+  std::uint8_t breakaways_neg = 0;
   // Recommended for Eq. (4), per direction, and the margins used.
   float fo_pos_N = 0.0F;
   float fo_neg_N = 0.0F;
@@ -140,21 +183,14 @@ class Identifier {
   [[nodiscard]] const IdentificationResult& result() const noexcept { return r_; }
 
  private:
-  static constexpr int kMaxPoints = IdentificationConfig::kMaxSpeeds * IdentificationConfig::kMaxRepeats;
   static constexpr int kHistory = 16;  // > the longest velocity window (15 ticks), a power of two
   enum class Stage : std::uint8_t { wait_rest, ramp, move };
 
-  struct Points {
-    std::array<float, kMaxPoints> v_mps{};
-    std::array<float, kMaxPoints> F_N{};
-    int n = 0;
-  };
-
+  float step_running(std::int32_t position_counts) noexcept;
   void begin_step() noexcept;
   float step_ramp(std::int32_t rel_counts) noexcept;
   float step_move(std::int32_t pos_counts) noexcept;
-  void accumulate(std::int32_t pos_counts) noexcept;
-  void end_measurement() noexcept;
+  void regress(std::int32_t pos_counts) noexcept;
   void finish() noexcept;
   [[nodiscard]] IdentPhase phase_of(int step) const noexcept;
   [[nodiscard]] float limit(float command) const noexcept;
@@ -176,7 +212,7 @@ class Identifier {
   std::uint32_t settle_ticks_ = 0;
   int velocity_window_ticks_ = 1;
   std::uint32_t timeout_ticks_ = 0;
-  int steps_ = 0;  // 2 ramps, positioning, the measured segments, return
+  int steps_ = 0;  // the ramps, positioning, the measured segments, return
 
   // Progress through the plan.
   bool first_tick_ = true;
@@ -198,21 +234,58 @@ class Identifier {
   float x_ref_m_ = 0.0F;
   float v_ref_mps_ = 0.0F;
   bool decelerating_ = false;
+  bool cruising_ = false;    // the reference reached the segment's speed (then modulated)
+  bool modulated_ = false;   // the excitation is on in this segment
+  float modulation_ = 0.0F;  // its amplitude, a fraction of the speed
+  std::uint32_t cruise_ticks_ = 0;
   std::uint32_t at_speed_ticks_ = 0;
   std::uint32_t planned_ticks_ = 0;
   std::array<std::int32_t, kHistory> history_{};
   int head_ = 0;
-  // Averaging over the gate (Kahan sum: thousands of terms in float).
+  // The gate: the steady part of a measured segment, where a saturated loop aborts (command_limit).
   bool averaging_ = false;
-  std::int32_t last_avg_counts_ = 0;
-  float avg_command_ = 0.0F;  // the last command, along dir_
-  std::uint32_t avg_ticks_ = 0;
-  std::int64_t sum_dx_ = 0;   // counts, along dir_
-  std::int64_t sum_dx2_ = 0;  // counts^2 per tick
-  float sum_Fdx_ = 0.0F;
-  float sum_c_ = 0.0F;
-  Points pos_{};
-  Points neg_{};
+  // Break-away ramps: the fs of each.
+  int breakaway_steps_ = 2;  // 2 * breakaway_repeats
+  std::array<float, IdentificationConfig::kMaxBreakaways> fs_pos_{};
+  std::array<float, IdentificationConfig::kMaxBreakaways> fs_neg_{};
+  // Least squares. forces_ holds the commands of the last ticks, the force in effect over a tick is the one sent
+  // delay_ticks_ earlier (the drive's delay, AxisParams::stability.delay_ticks).
+  MotionRegression reg_{};
+  std::array<float, kHistory> forces_{};
+  int delay_ticks_ = 0;
+  std::int32_t min_step_counts_ = 1;  // along dir_, per tick, for a row
+  std::int32_t prev_counts_ = 0;      // the position of the tick before
+  // A run: consecutive ticks fast enough, with running sums from its first tick: the work of the force, sum F dp,
+  // and sum dp^2, of the positions and of the velocity loop's reference r (counts, not rounded: the instruments).
+  // Rows are cut at boundaries every ls_window_ticks ticks; a boundary's velocity is the central difference over
+  // +-smooth_ticks_, so it is known smooth_ticks_ later (identification.cpp, regress()).
+  struct Boundary {
+    std::int32_t p = 0;         // p(B)
+    double r = 0.0;             // r(B)
+    std::int32_t p_before = 0;  // p(B - L), r(B - L)
+    double r_before = 0.0;
+    double work = 0.0;   // sum F dp up to B, counts * N
+    std::int64_t q = 0;  // sum dp^2 up to B
+    double qr = 0.0;     // sum dr^2 up to B
+  };
+  struct BoundaryValue {
+    Boundary b{};
+    double v2 = 0.0, vr2 = 0.0;  // squared velocities at B, (m/s)^2
+  };
+  int smooth_ticks_ = 1;
+  std::array<double, kHistory> ref_history_{};
+  bool run_open_ = false;
+  std::uint32_t run_ticks_ = 0;
+  double work_ = 0.0;
+  std::int64_t q_ = 0;
+  double qr_ = 0.0;
+  double prev_ref_ = 0.0;
+  Boundary pending_{};
+  std::uint32_t pending_tick_ = 0;
+  bool pending_open_ = false;
+  BoundaryValue last_{};
+  bool have_last_ = false;
+  double row_distance_m_ = 0.0;  // the rows' distances summed
 };
 
 }  // namespace firmware::axis
