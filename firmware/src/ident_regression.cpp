@@ -7,7 +7,6 @@ namespace firmware::axis {
 namespace {
 
 constexpr int N = MotionRegression::kParams;
-constexpr int kMaxClusters = MotionRegression::kMaxBatches + 1;
 using Mat = Eigen::Matrix<double, N, N>;
 using Vec = Eigen::Matrix<double, N, 1>;
 
@@ -27,67 +26,30 @@ Vec vec(const S& s) noexcept {
   return v;
 }
 
+// P maps the five parameters to the fit's M: the identity, or B_pos and B_neg merged into one column (the
+// instruments alike).
 template <int M>
-struct Solved {
-  Eigen::Matrix<double, M, 1> theta;
-  Eigen::Matrix<double, M, 1> half;
-  bool ok = false;
-};
-
-// The instrumental-variable fit for the parameters p with phi_p = P^T phi (P is 5 x M: the identity, or B_pos and
-// B_neg merged into one column; the instruments alike), and its 95 % half-widths: batches[0..count) and the open one
-// (when it holds windows) are the clusters.
-template <int M, class Batches, class Open>
-Solved<M> robust(const Eigen::Matrix<double, N, M>& P, const Mat& A5, const Vec& g5, const Batches& batches, int count,
-                 const Open& open) noexcept {
-  using MM = Eigen::Matrix<double, M, M>;
-  using MV = Eigen::Matrix<double, M, 1>;
-  Solved<M> out;
-  const MM A = P.transpose() * A5 * P;
-  const MV g = P.transpose() * g5;
-  Eigen::FullPivLU<MM> lu(A);
-  lu.setThreshold(1e-10);
-  if (lu.rank() < M) return out;
-  out.theta = lu.solve(g);
-  // The cluster jackknife: the fit again without each batch in turn, Var = (G - 1) / G * sum (theta_-b - mean)^2.
-  // Conservative where the sandwich's G / (G - 1) correction is not: with the parameters informed by subsets of the
-  // batches (fc_pos only by +x segments) the sandwich covered the truth in about 90 % of the benchmark's plants.
-  Eigen::Matrix<MV, 1, kMaxClusters> drop;
-  int G = 0;
-  bool regular = true;
-  // How many clusters bear on each parameter: Kish's effective number (sum w)^2 / sum w^2 of the clusters' weights
-  // w = |z_i^T phi_i| (fc_pos: the +x segments only; J: mostly the excited ones).
-  MV w_sum = MV::Zero();
-  MV w_sq = MV::Zero();
-  const auto leave_out = [&](const auto& s) {
-    const MM As = P.transpose() * mat(s) * P;
-    for (int i = 0; i < M; ++i) {
-      w_sum(i) += std::fabs(As(i, i));
-      w_sq(i) += As(i, i) * As(i, i);
-    }
-    const Eigen::FullPivLU<MM> l(MM(A - As));
-    if (l.rank() < M) {
-      regular = false;
-      return;
-    }
-    drop(G++) = l.solve(MV(g - P.transpose() * vec(s)));
-  };
-  for (int b = 0; b < count; ++b) leave_out(batches[static_cast<std::size_t>(b)]);
-  if (open.n > 0) leave_out(open);
-  if (!regular || G < 3) return out;
-  MV mean = MV::Zero();
-  for (int b = 0; b < G; ++b) mean += drop(b);
-  mean /= G;
-  MV var = MV::Zero();
-  for (int b = 0; b < G; ++b) var += (drop(b) - mean).cwiseAbs2();
-  var *= static_cast<double>(G - 1) / G;
-  // Student's t with one degree of freedom less than that number, rounded down.
-  for (int i = 0; i < M; ++i) {
-    const double n_eff = w_sq(i) > 0.0 ? w_sum(i) * w_sum(i) / w_sq(i) : 1.0;
-    out.half(i) = student_t95(static_cast<int>(n_eff) - 1) * std::sqrt(var(i));
+Eigen::Matrix<double, N, M> mapping() noexcept {
+  Eigen::Matrix<double, N, M> P = Eigen::Matrix<double, N, M>::Zero();
+  if constexpr (M == N) {
+    P.setIdentity();
+  } else {
+    P(MotionRegression::kJ, 0) = P(MotionRegression::kFcPos, 1) = P(MotionRegression::kFcNeg, 2) = 1.0;
+    P(MotionRegression::kBPos, 3) = P(MotionRegression::kBNeg, 3) = 1.0;
   }
-  out.ok = out.theta.allFinite() && out.half.allFinite();
-  return out;
+  return P;
+}
+
+// theta = (P^T A P)^-1 P^T g, false when singular.
+template <int M>
+bool solve_iv(const Mat& A5, const Vec& g5, Eigen::Matrix<double, M, 1>& theta) noexcept {
+  using MM = Eigen::Matrix<double, M, M>;
+  const Eigen::Matrix<double, N, M> P = mapping<M>();
+  Eigen::FullPivLU<MM> lu(MM(P.transpose() * A5 * P));
+  lu.setThreshold(1e-10);
+  if (lu.rank() < M) return false;
+  theta = lu.solve(Eigen::Matrix<double, M, 1>(P.transpose() * g5));
+  return theta.allFinite();
 }
 
 }  // namespace
@@ -151,44 +113,122 @@ void MotionRegression::end_batch() noexcept {
   open_ = Sums<double>{};
 }
 
-MotionRegression::Fit MotionRegression::solve() const noexcept {
-  Fit f;
-  f.windows = windows_;
-  f.batches = batch_count_ + (open_.n > 0 ? 1 : 0);
-  if (f.batches < 3 || f.windows < 2 * kParams) return f;
+void MotionRegression::begin_solve() noexcept {
+  end_batch();
+  step_ = 0;
+  five_ = Progress{};
+  four_ = Progress{};
+  fit_ = Fit{};
+  fit_.windows = windows_;
+  fit_.batches = batch_count_;
+  if (batch_count_ < 3 || windows_ < 2 * kParams) step_ = -1;  // too little: fit_.ok stays false
+}
+
+namespace {
+
+// One step of a fit with M parameters: k == 0 the fit itself, k >= 1 the fit without cluster k - 1.
+template <int M, class Progress, class Batches>
+void fit_step(int k, const Mat& A, const Vec& g, const Batches& batches, Progress& pr) noexcept {
+  Eigen::Matrix<double, M, 1> theta;
+  if (k == 0) {
+    pr.regular = solve_iv<M>(A, g, theta);
+    if (pr.regular) {
+      for (int i = 0; i < M; ++i) pr.theta[static_cast<std::size_t>(i)] = theta(i);
+    }
+    return;
+  }
+  if (!pr.regular) return;
+  const auto& b = batches[static_cast<std::size_t>(k - 1)];
+  const Mat Ab = mat(b);
+  const Eigen::Matrix<double, N, M> P = mapping<M>();
+  const Eigen::Matrix<double, M, M> Am = P.transpose() * Ab * P;
+  for (int i = 0; i < M; ++i) {
+    pr.w_sum[static_cast<std::size_t>(i)] += std::fabs(Am(i, i));
+    pr.w_sq[static_cast<std::size_t>(i)] += Am(i, i) * Am(i, i);
+  }
+  pr.regular = solve_iv<M>(Mat(A - Ab), Vec(g - vec(b)), theta);
+  if (!pr.regular) return;
+  for (int i = 0; i < M; ++i) {
+    pr.sum[static_cast<std::size_t>(i)] += theta(i);
+    pr.sum_sq[static_cast<std::size_t>(i)] += theta(i) * theta(i);
+  }
+}
+
+// The cluster jackknife's 95 % half-width: Var = (G - 1) / G * sum (theta_-b - mean)^2, with Student's t for the
+// effective number of clusters that bear on the parameter, Kish's (sum w)^2 / sum w^2 of their weights
+// w = |z_i^T phi_i| (fc_pos: the +x segments only; J: mostly the excited ones), less one, rounded down. The
+// jackknife is conservative where the sandwich with a G / (G - 1) correction is not: with the parameters informed by
+// subsets of the segments the sandwich covered the truth in about 90 % of the benchmark's plants.
+template <class Progress>
+double half_width(const Progress& pr, int i, int G) noexcept {
+  const auto k = static_cast<std::size_t>(i);
+  const double mean = pr.sum[k] / G;
+  const double ss = pr.sum_sq[k] - G * mean * mean;
+  const double var = (ss > 0.0 ? ss : 0.0) * (G - 1) / G;
+  const double n_eff = pr.w_sq[k] > 0.0 ? pr.w_sum[k] * pr.w_sum[k] / pr.w_sq[k] : 1.0;
+  return student_t95(static_cast<int>(n_eff) - 1) * std::sqrt(var);
+}
+
+}  // namespace
+
+bool MotionRegression::solve_step() noexcept {
+  if (step_ < 0) return true;
+  const int G = batch_count_;
   const Mat A = mat(all_);
   const Vec g = vec(all_);
-  const Mat I = Mat::Identity();
-  const Solved<N> five = robust<N>(I, A, g, batches_, batch_count_, open_);
-  // The common slope: B_pos and B_neg become one column.
-  Eigen::Matrix<double, N, N - 1> P = Eigen::Matrix<double, N, N - 1>::Zero();
-  P(kJ, 0) = P(kFcPos, 1) = P(kFcNeg, 2) = P(kBPos, 3) = P(kBNeg, 3) = 1.0;
-  const Solved<N - 1> four = robust<N - 1>(P, A, g, batches_, batch_count_, open_);
-  if (!five.ok || !four.ok) return f;
+  if (step_ <= G) {
+    fit_step<N>(step_, A, g, batches_, five_);
+  } else if (step_ <= 2 * G + 1) {
+    fit_step<N - 1>(step_ - G - 1, A, g, batches_, four_);
+  }
+  if (++step_ <= 2 * G + 1) return false;
+  step_ = -1;
+  finish_solve();
+  return true;
+}
+
+void MotionRegression::finish_solve() noexcept {
+  const int G = batch_count_;
+  if (!five_.regular || !four_.regular) return;
   for (int i = 0; i < N; ++i) {
-    f.theta[static_cast<std::size_t>(i)] = five.theta(i);
-    f.half_width[static_cast<std::size_t>(i)] = five.half(i);
+    fit_.theta[static_cast<std::size_t>(i)] = five_.theta[static_cast<std::size_t>(i)];
+    fit_.half_width[static_cast<std::size_t>(i)] = half_width(five_, i, G);
   }
   // J and fc from the common-slope fit: a slope per direction is the least certain figure (B * v is 0.5 % of the
   // friction) and its error leaks into fc through the extrapolation to v = 0; one slope for both halves that leak.
   for (int i : {kJ, kFcPos, kFcNeg}) {
-    f.theta[static_cast<std::size_t>(i)] = four.theta(i);
-    f.half_width[static_cast<std::size_t>(i)] = four.half(i);
+    fit_.theta[static_cast<std::size_t>(i)] = four_.theta[static_cast<std::size_t>(i)];
+    fit_.half_width[static_cast<std::size_t>(i)] = half_width(four_, i, G);
   }
-  f.B = four.theta(3);
-  f.B_half_width = four.half(3);
-  // The residual sum of squares y^T y - 2 theta^T Phi^T y + theta^T Phi^T Phi theta.
+  fit_.B = four_.theta[3];
+  fit_.B_half_width = half_width(four_, 3, G);
+  // The residual sum of squares y^T y - 2 theta^T Phi^T y + theta^T Phi^T Phi theta, of the five-parameter fit.
   Mat H;
   int k = 0;
   for (int i = 0; i < N; ++i) {
     for (int j = i; j < N; ++j) H(i, j) = H(j, i) = phiphi_[static_cast<std::size_t>(k++)];
   }
   Vec py;
-  for (int i = 0; i < N; ++i) py(i) = phiy_[static_cast<std::size_t>(i)];
-  const double rss = yy_ - 2.0 * five.theta.dot(py) + five.theta.dot(H * five.theta);
-  f.residual_rms = std::sqrt((rss > 0.0 ? rss : 0.0) / f.windows);
-  f.ok = std::isfinite(f.residual_rms);
-  return f;
+  Vec th;
+  for (int i = 0; i < N; ++i) {
+    py(i) = phiy_[static_cast<std::size_t>(i)];
+    th(i) = five_.theta[static_cast<std::size_t>(i)];
+  }
+  const double rss = yy_ - 2.0 * th.dot(py) + th.dot(H * th);
+  fit_.residual_rms = std::sqrt((rss > 0.0 ? rss : 0.0) / fit_.windows);
+  bool finite = std::isfinite(fit_.residual_rms) && std::isfinite(fit_.B) && std::isfinite(fit_.B_half_width);
+  for (int i = 0; i < N; ++i) {
+    finite = finite && std::isfinite(fit_.theta[static_cast<std::size_t>(i)]) &&
+             std::isfinite(fit_.half_width[static_cast<std::size_t>(i)]);
+  }
+  fit_.ok = finite;
+}
+
+MotionRegression::Fit MotionRegression::solve() noexcept {
+  begin_solve();
+  while (!solve_step()) {
+  }
+  return fit_;
 }
 
 }  // namespace firmware::axis

@@ -229,13 +229,22 @@ float Identifier::step_running(std::int32_t position_counts) noexcept {
     case Stage::wait_rest:
       command_ = 0.0F;
       if (still_ticks_ >= rest_ticks_) {
-        if (step_ >= steps_) {
-          finish();
+        if (step_ >= steps_) {  // at rest after the last move: the fit, one LU solve per tick
+          reg_.begin_solve();
+          stage_ = Stage::solving;
+          stage_ticks_ = 0;
           return 0.0F;
         }
         begin_step();
       } else if (stage_ticks_ > timeout_ticks_) {
         abort(IdentAbort::timeout);
+      }
+      break;
+    case Stage::solving:
+      command_ = 0.0F;
+      if (reg_.solve_step()) {
+        finish();
+        return 0.0F;
       }
       break;
     case Stage::ramp: command_ = step_ramp(rel); break;
@@ -492,7 +501,7 @@ void mean_ci(const std::array<float, IdentificationConfig::kMaxBreakaways>& x, i
 }  // namespace
 
 void Identifier::finish() noexcept {
-  const MotionRegression::Fit f = reg_.solve();
+  const MotionRegression::Fit& f = reg_.fit();
   using R = MotionRegression;
   const auto th = [&](int i) { return static_cast<float>(f.theta[static_cast<std::size_t>(i)]); };
   const auto hw = [&](int i) { return static_cast<float>(f.half_width[static_cast<std::size_t>(i)]); };

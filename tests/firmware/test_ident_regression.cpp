@@ -90,3 +90,22 @@ TEST_CASE("ident regression: Student's t quantiles", "[identification]") {
   CHECK(student_t95(1000) == Approx(1.962).margin(1e-3));
   CHECK(student_t95(0) == Approx(12.706));  // no interval narrower for fewer than one degree of freedom
 }
+
+TEST_CASE("ident regression: the solve takes one LU per step, and gives what solve() gives", "[identification]") {
+  std::mt19937_64 rng(9);
+  MotionRegression a;
+  fill(a, rng, 8, true, 2e-4);
+  MotionRegression b = a;
+  a.begin_solve();
+  int steps = 1;
+  while (!a.solve_step()) ++steps;
+  // Per fit (five parameters, then the common slope): the fit and one per batch left out.
+  CHECK(steps == 2 * (8 + 1));
+  const MotionRegression::Fit f = b.solve();
+  REQUIRE(a.fit().ok);
+  for (std::size_t i = 0; i < MotionRegression::kParams; ++i) {
+    CHECK(a.fit().theta[i] == f.theta[i]);
+    CHECK(a.fit().half_width[i] == f.half_width[i]);
+  }
+  CHECK(a.solve_step());  // done stays done
+}

@@ -8,8 +8,9 @@
 // cogging): the errors are taken as independent between batches of consecutive windows only, and the covariance is
 // the cluster-robust sandwich over the batches (docs/compensation.md "Friction identification").
 //
-// Fixed size, no heap, no exceptions: it runs in the tick with the identification (one rank-1 update per window,
-// about 60 multiply-adds in double) and solves once at the end. Eigen (fixed-size LU) only in the .cpp.
+// Fixed size, no heap, no exceptions: it runs in the tick with the identification: one rank-1 update per window
+// (about 60 multiply-adds in double), then one 5 x 5 (or 4 x 4) LU solve per solve_step(), about 35 of them, so that
+// no tick does more than one. Eigen (fixed-size LU) only in the .cpp.
 #pragma once
 
 #include <array>
@@ -21,10 +22,11 @@ class MotionRegression {
  public:
   static constexpr int kParams = 5;  // J, fc_pos, fc_neg, B_pos, B_neg
   enum Index : int { kJ = 0, kFcPos = 1, kFcNeg = 2, kBPos = 3, kBNeg = 4 };
-  // A batch closes after this many windows or at end_batch() (the end of a segment); past kMaxBatches every window
-  // joins the last batch, which keeps the sandwich valid with fewer, larger batches.
+  // The clusters of the intervals: a batch closes at end_batch() (the end of a segment) or after kBatchWindows
+  // windows; past kMaxBatches every window joins the last batch, which keeps the jackknife valid with fewer, larger
+  // batches. 16: the identification's most segments (4 speeds x 2 repeats x 2 directions).
   static constexpr int kBatchWindows = 1000;
-  static constexpr int kMaxBatches = 32;
+  static constexpr int kMaxBatches = 16;
 
   using Vector = std::array<double, kParams>;
 
@@ -43,7 +45,13 @@ class MotionRegression {
     int windows = 0;
     int batches = 0;
   };
-  [[nodiscard]] Fit solve() const noexcept;
+  // The fit in steps of one LU solve each: begin_solve() closes the open batch, then solve_step() until it returns
+  // true; fit() is the result (ok false until then, or when the data do not determine the parameters).
+  void begin_solve() noexcept;
+  bool solve_step() noexcept;
+  [[nodiscard]] const Fit& fit() const noexcept { return fit_; }
+  // All steps at once (tests, host tools).
+  [[nodiscard]] Fit solve() noexcept;
 
   [[nodiscard]] int windows() const noexcept { return windows_; }
 
@@ -69,6 +77,18 @@ class MotionRegression {
   std::array<Sums<float>, kMaxBatches> batches_{};
   int batch_count_ = 0;
   int windows_ = 0;
+  // The solve in progress: step 0 the five-parameter fit, 1..G its jackknife, G+1 the common-slope fit, then its
+  // jackknife; per fit the estimates, the sums of the leave-one-out estimates and of their squares, and the
+  // clusters' weights for the effective number (ident_regression.cpp).
+  struct Progress {
+    Vector theta{}, sum{}, sum_sq{}, w_sum{}, w_sq{};
+    bool regular = true;
+  };
+  int step_ = -1;
+  Progress five_{};
+  Progress four_{};
+  Fit fit_{};
+  void finish_solve() noexcept;
 };
 
 // The two-sided 95 % quantile of Student's t with dof degrees of freedom (dof >= 1).

@@ -184,7 +184,7 @@ class Identifier {
 
  private:
   static constexpr int kHistory = 16;  // > the longest velocity window (15 ticks), a power of two
-  enum class Stage : std::uint8_t { wait_rest, ramp, move };
+  enum class Stage : std::uint8_t { wait_rest, ramp, move, solving };
 
   float step_running(std::int32_t position_counts) noexcept;
   void begin_step() noexcept;
