@@ -111,10 +111,11 @@ TEST_CASE("linear plant: the two-mass plant's sampled poles are where the physic
   for (double f : {30.0, 60.0, 120.0, 400.0}) {
     for (double share : {0.2, 0.5, 0.8}) {
       const st::TwoMassParams q = st::two_mass_from_resonance(2.0, share, f, 0.0, 0.0, 1.0, st::EncoderSide::motor);
+      // k = w^2 * mu with the reduced mass mu = Jm Jl / (Jm + Jl): w = sqrt(k / mu).
       const double mu = q.Jm_kg * q.Jl_kg / (q.Jm_kg + q.Jl_kg);
+      CHECK(rel(std::sqrt(q.k_Npm / mu), 2.0 * kPi * f) <= 1e-12);
       CHECK(rel(std::sqrt(q.k_Npm * (1.0 / q.Jm_kg + 1.0 / q.Jl_kg)), 2.0 * kPi * f) <= 1e-12);
       CHECK(q.Jm_kg + q.Jl_kg == Approx(2.0));
-      (void)mu;
       const st::PlantPolys p = sampled(st::two_mass_plant(q));
       REQUIRE(p.degree == 4);
       // Undamped: den(w) = w^2 * ((w + 1)^2 - 2 cos(wT) (w + 1) + 1), a double pole at z = 1 and z = exp(+-j w T).
