@@ -10,10 +10,12 @@
 #include <fstream>
 #include <functional>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "cli_help.hpp"
 #include "firmware/axis/params.hpp"
 #include "firmware/stability/linear_plant.hpp"
 #include "firmware/stability/stability.hpp"
@@ -114,7 +116,14 @@ bool to_int(const std::string& s, int& x) {
   return r.ec == std::errc{} && r.ptr == s.data() + s.size();
 }
 
-// Empty on success, else the message.
+// A value refused by its option's check: "bad value for NAME: 'VALUE'".
+struct BadValue : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Empty on success, else the message. The command line on CLI11 (tools/common/cli_help.hpp's conventions); the
+// checks run as each option is read (trigger_on_parse), so the first bad value is the one reported. The help text is
+// print_help()'s, which also gives the defaults.
 std::string parse(int argc, char** argv, Options& o) {
   using Setter = std::function<bool(const std::string&)>;
   auto real = [](float& field) -> Setter {
@@ -132,58 +141,61 @@ std::string parse(int argc, char** argv, Options& o) {
       return !v.empty();
     };
   };
+  CLI::App app{"", "axis-stability"};
+  tools_common::configure_app(app, 25);
+  const auto valued = [&app](const std::string& name, Setter set) {
+    app.add_option_function<std::string>(name,
+                                         [name, set](const std::string& v) {
+                                           if (!set(v)) throw BadValue("bad value for " + name + ": '" + v + "'");
+                                         })
+        ->trigger_on_parse();
+  };
   auto& p = o.p;
-  const std::vector<std::pair<std::string, Setter>> setters = {
-      {"--Kp", real(p.gains.kp)},
-      {"--Kd", real(p.gains.kd)},
-      {"--J", real(p.plant.J_kg)},
-      {"--B", real(p.plant.B_Nspm)},
-      {"--Kt", real(p.plant.Kt)},
-      {"--control-rate", real(p.control_rate_hz)},
-      {"--min-k2", real(p.stability.min_k2)},
-      {"--velocity-window", integer(p.velocity.window_ticks)},
-      {"--delay-ticks", integer(p.stability.delay_ticks)},
-      {"--plot", text(o.plot)},
-      {"--csv", text(o.csv)},
-      {"--plant",
-       [&o](const std::string& v) {
-         o.two_mass = v == "two-mass";
-         return v == "rigid" || v == "two-mass";
-       }},
-      {"--resonance-hz", [&o](const std::string& v) { return to_double(v, o.resonance_hz) && o.resonance_hz > 0.0; }},
-      {"--damping-ratio",
-       [&o](const std::string& v) {
-         return to_double(v, o.damping_ratio) && o.damping_ratio >= 0.0 && o.damping_ratio <= 1.0;
-       }},
-      {"--load-fraction",
-       [&o](const std::string& v) {
-         return to_double(v, o.load_fraction) && o.load_fraction > 0.0 && o.load_fraction < 1.0;
-       }},
-      {"--encoder-side",
-       [&o](const std::string& v) {
-         o.encoder_side = v == "load" ? fs::EncoderSide::load : fs::EncoderSide::motor;
-         return v == "motor" || v == "load";
-       }},
-      {"--velocity-source", [&p](const std::string& v) {
-         p.velocity_source =
-             v == "drive" ? firmware::axis::VelocitySource::drive : firmware::axis::VelocitySource::encoder_difference;
-         return v == "encoder" || v == "drive";
-       }}};
-  for (int i = 1; i < argc; ++i) {
-    std::string name = argv[i], value;
-    if (name == "--json" || name == "--time" || name == "--two-mass-table") {
-      (name == "--json" ? o.json : name == "--time" ? o.time : o.table) = true;
-      continue;
-    }
-    const auto eq = name.find('=');
-    if (eq != std::string::npos) value = name.substr(eq + 1), name = name.substr(0, eq);
-    const auto it = std::find_if(setters.begin(), setters.end(), [&](const auto& s) { return s.first == name; });
-    if (it == setters.end()) return "unknown option '" + name + "' (see --help)";
-    if (eq == std::string::npos) {
-      if (i + 1 >= argc) return name + " needs a value";
-      value = argv[++i];
-    }
-    if (!it->second(value)) return "bad value for " + name + ": '" + value + "'";
+  valued("--Kp", real(p.gains.kp));
+  valued("--Kd", real(p.gains.kd));
+  valued("--J", real(p.plant.J_kg));
+  valued("--B", real(p.plant.B_Nspm));
+  valued("--Kt", real(p.plant.Kt));
+  valued("--control-rate", real(p.control_rate_hz));
+  valued("--min-k2", real(p.stability.min_k2));
+  valued("--velocity-window", integer(p.velocity.window_ticks));
+  valued("--delay-ticks", integer(p.stability.delay_ticks));
+  valued("--plot", text(o.plot));
+  valued("--csv", text(o.csv));
+  valued("--plant", [&o](const std::string& v) {
+    o.two_mass = v == "two-mass";
+    return v == "rigid" || v == "two-mass";
+  });
+  valued("--resonance-hz", [&o](const std::string& v) { return to_double(v, o.resonance_hz) && o.resonance_hz > 0.0; });
+  valued("--damping-ratio", [&o](const std::string& v) {
+    return to_double(v, o.damping_ratio) && o.damping_ratio >= 0.0 && o.damping_ratio <= 1.0;
+  });
+  valued("--load-fraction", [&o](const std::string& v) {
+    return to_double(v, o.load_fraction) && o.load_fraction > 0.0 && o.load_fraction < 1.0;
+  });
+  valued("--encoder-side", [&o](const std::string& v) {
+    o.encoder_side = v == "load" ? fs::EncoderSide::load : fs::EncoderSide::motor;
+    return v == "motor" || v == "load";
+  });
+  valued("--velocity-source", [&p](const std::string& v) {
+    p.velocity_source =
+        v == "drive" ? firmware::axis::VelocitySource::drive : firmware::axis::VelocitySource::encoder_difference;
+    return v == "encoder" || v == "drive";
+  });
+  app.add_flag("--json", o.json);
+  app.add_flag("--time", o.time);
+  app.add_flag("--two-mass-table", o.table);
+  try {
+    app.parse(argc, argv);
+  } catch (const BadValue& e) {
+    return e.what();
+  } catch (const CLI::ParseError& e) {
+    return tools_common::cli_error_text(e);
+  }
+  if (const auto rest = app.remaining(); !rest.empty()) {
+    std::string name = rest.front();
+    if (const auto eq = name.find('='); eq != std::string::npos) name.resize(eq);
+    return "unknown option '" + name + "' (see --help)";
   }
   AxisParams ranges = o.p;
   ranges.stability.check = false;  // the range checks only: the certificate is what we report
