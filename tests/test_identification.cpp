@@ -25,6 +25,14 @@ SimConfig plant_with(double fs_pos, double fs_neg, double fc_pos, double fc_neg,
   return c;
 }
 
+// 8/10's target for the friction: fs and fc within 5 % per direction.
+void check_friction_target(const axis_sim::IdentifyErrors& e) {
+  CHECK(std::fabs(e.fs_pos) < 5.0);
+  CHECK(std::fabs(e.fs_neg) < 5.0);
+  CHECK(std::fabs(e.fc_pos) < 5.0);
+  CHECK(std::fabs(e.fc_neg) < 5.0);
+}
+
 // The simulated drive with injectable feedback faults, and an axis on it, stepped one tick at a time.
 struct Rig {
   struct FaultyDrive final : hal::Drive {
@@ -71,10 +79,7 @@ TEST_CASE("identification: fs and fc within 5 %, B within 10 %, on symmetric and
     const IdentificationResult& r = run.result;
     REQUIRE(r.status == IdentStatus::done);
     const axis_sim::IdentifyErrors e = axis_sim::identify_errors(c.plant, r);
-    CHECK(std::fabs(e.fs_pos) < 5.0);
-    CHECK(std::fabs(e.fs_neg) < 5.0);
-    CHECK(std::fabs(e.fc_pos) < 5.0);
-    CHECK(std::fabs(e.fc_neg) < 5.0);
+    check_friction_target(e);
     CHECK(std::fabs(e.B_pos) < 10.0);
     CHECK(std::fabs(e.B_neg) < 10.0);
     CHECK(std::fabs(e.B) < 10.0);
@@ -325,10 +330,7 @@ TEST_CASE(
     CAPTURE(c.plant.J_kg, c.plant.B_Nspm, c.plant.friction.fs_pos_N, c.plant.friction.fc_pos_N);
     REQUIRE(r.status == IdentStatus::done);
     const axis_sim::IdentifyErrors e = axis_sim::identify_errors(c.plant, r);
-    CHECK(std::fabs(e.fs_pos) < 5.0);
-    CHECK(std::fabs(e.fs_neg) < 5.0);
-    CHECK(std::fabs(e.fc_pos) < 5.0);
-    CHECK(std::fabs(e.fc_neg) < 5.0);
+    check_friction_target(e);
     CHECK(std::fabs(e.J) < 10.0);
     const Covered k = covered(c.plant, r);
     ++n;
