@@ -4,6 +4,7 @@ add_library(axis_firmware STATIC
   src/axis_node.cpp
   src/handoff.cpp
   src/ident_regression.cpp
+  src/resonance_probe.cpp
   src/identification.cpp
   src/linear_plant.cpp
   src/params.cpp

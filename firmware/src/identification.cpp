@@ -46,7 +46,8 @@ bool config_ok(const IdentificationConfig& c) noexcept {
   if (c.breakaway_repeats < 1 || c.breakaway_repeats > IdentificationConfig::kMaxBreakaways ||
       !in_range(c.breakaway_preload, 0.0F, 0.99F) || c.ls_window_ticks < 2 || c.ls_window_ticks > 200 ||
       !in_range(c.ls_min_speed_fraction, 0.05F, 1.0F) || !in_range(c.excitation_fraction, 0.0F, 0.5F) ||
-      !in_range(c.excitation_hz, 0.01F, 100.0F) || !in_range(c.stribeck_velocity_max_mps, 1e-6F, 10.0F)) {
+      !in_range(c.excitation_hz, 0.01F, 100.0F) || !in_range(c.stribeck_velocity_max_mps, 1e-6F, 10.0F) ||
+      !in_range(c.resonance_tone_N, 0.0F, 1e3F) || !in_range(c.resonance_min_speed_mps, 0.0F, 100.0F)) {
     return false;
   }
   if (!in_range(c.travel_window_m, 1e-9F, 1e3F) || !in_range(c.brake_margin_m, 1e-12F, c.travel_window_m) ||
@@ -130,7 +131,13 @@ bool Identifier::start(const IdentificationConfig& cfg, const AxisParams& axis) 
   velocity_window_ticks_ = window_ticks < 1.0F ? 1 : (window_ticks > 15.0F ? 15 : static_cast<int>(window_ticks));
   timeout_ticks_ = ticks_of(cfg.phase_timeout_s, axis.control_rate_hz);
   breakaway_steps_ = 2 * cfg.breakaway_repeats;
-  steps_ = breakaway_steps_ + 1 + 2 * cfg.speed_count * cfg.repeats + 1;
+  measured_end_ = breakaway_steps_ + 1 + 2 * cfg.speed_count * cfg.repeats;
+  resonance_on_ = cfg.resonance_tone_N > 0.0F;
+  if (resonance_on_ && !probe_.configure(cfg.resonance_tone_N, cfg.resonance_base_hz, cfg.resonance_min_hz,
+                                         cfg.resonance_max_hz, axis.control_rate_hz)) {
+    return false;  // invalid_config
+  }
+  steps_ = measured_end_ + (resonance_on_ ? 2 : 0) + 1;
   // The boundary velocities' half-span L: a central difference over +-L ticks attenuates the excitation's velocity
   // swing by sinc(2 pi f L T), which biases J high by (2 pi f L T)^2 / 6 (0.8 % with L = 7 at 5 Hz, 0.07 % with 2);
   // its count quantisation does not bias J, the instruments take it out.
@@ -285,9 +292,18 @@ void Identifier::begin_step() noexcept {
   }
   float target_m = 0.0F;
   measured_ = false;
+  resonating_ = probing_ = false;
   speed_mps_ = v_min;
   if (step_ == breakaway_steps_) {
     target_m = -turn_m_;
+  } else if (step_ >= measured_end_ && step_ < steps_ - 1) {
+    // The resonance probe at the fastest speed: on a compliant axis the motor can stick and slip at the slowest.
+    resonating_ = true;
+    for (int i = 0; i < cfg_.speed_count; ++i) {
+      const float v = cfg_.speeds_mps[static_cast<std::size_t>(i)];
+      if (v > speed_mps_) speed_mps_ = v;
+    }
+    target_m = (step_ - measured_end_) % 2 == 0 ? turn_m_ : -turn_m_;
   } else if (step_ < steps_ - 1) {
     const int j = step_ - breakaway_steps_ - 1;
     measured_ = true;
@@ -322,6 +338,9 @@ void Identifier::begin_step() noexcept {
   run_open_ = pending_open_ = have_last_ = false;
   const float step_counts = std::floor(cfg_.ls_min_speed_fraction * v * dt_s_ / metres_per_count_);
   min_step_counts_ = step_counts < 1.0F ? 1 : (step_counts > 1.0e6F ? 1000000 : static_cast<std::int32_t>(step_counts));
+  const float probe_counts = std::floor(cfg_.resonance_min_speed_mps * dt_s_ / metres_per_count_);
+  probe_min_counts_ =
+      probe_counts < 1.0F ? 1 : (probe_counts > 1.0e6F ? 1000000 : static_cast<std::int32_t>(probe_counts));
   planned_ticks_ = ticks_of(distance_m_ / v + v / cfg_.accel_mps2, 1.0F / dt_s_);
 }
 
@@ -379,7 +398,9 @@ float Identifier::step_move(std::int32_t pos_counts) noexcept {
   const std::int32_t old = history_[static_cast<std::size_t>((head_ - n) & (kHistory - 1))];
   const float v_mps =
       s * static_cast<float>(diff_counts(pos_counts, old)) * metres_per_count_ / (static_cast<float>(n) * dt_s_);
-  const float command = limit(s * (kp_v_ * (v_ref_mps_ - v_mps) + ki_v_ * (x_ref_m_ - moved_m)));
+  float excitation = 0.0F;
+  if (resonating_) excitation = probe(pos_counts);
+  const float command = limit(s * (kp_v_ * (v_ref_mps_ - v_mps) + ki_v_ * (x_ref_m_ - moved_m)) + excitation);
 
   // Settled: settle_time_s in a row with the measured speed inside the band around the constant reference (the
   // mass may still be stuck, or swinging after its break-away, long after the reference reached its speed).
@@ -404,6 +425,25 @@ float Identifier::step_move(std::int32_t pos_counts) noexcept {
   }
   if (stage_ticks_ > planned_ticks_ && stage_ticks_ - planned_ticks_ > timeout_ticks_) abort(IdentAbort::timeout);
   return command;
+}
+
+// One tick of the resonance probe: the lock-in pairs this tick's displacement with the force of the last tick while
+// the reference cruises and the mass slides (friction a constant force), and the multisine for this tick.
+float Identifier::probe(std::int32_t pos_counts) noexcept {
+  const std::int32_t dp = diff_counts(pos_counts, prev_counts_);
+  const std::int32_t along = dir_ > 0 ? dp : (dp == INT32_MIN ? INT32_MAX : -dp);
+  const bool on = cruising_ && !decelerating_;
+  // Sliding is all the probe needs (friction then a constant force), above the Stribeck region.
+  if (!on || along < probe_min_counts_) {
+    if (probing_) probe_.discard_period();
+    probing_ = on;
+    return on ? probe_.excitation() : 0.0F;
+  }
+  if (probing_) {
+    probe_.sample(forces_[static_cast<std::size_t>((head_ - 1 - delay_ticks_) & (kHistory - 1))], dp, delay_ticks_);
+  }
+  probing_ = true;
+  return probe_.excitation();
 }
 
 // One tick of the rows. A row between two boundaries B' < B is the work-energy balance of the rigid mass,
@@ -501,6 +541,17 @@ void mean_ci(const std::array<float, IdentificationConfig::kMaxBreakaways>& x, i
 }  // namespace
 
 void Identifier::finish() noexcept {
+  // The resonance first: it is reported even when the fit below fails (a compliant axis can starve it of rows).
+  if (resonance_on_) {
+    const ResonanceProbe::Result rp = probe_.result();
+    r_.resonance_found = rp.found;
+    r_.resonance_Hz = rp.frequency_Hz;
+    r_.resonance_ci_Hz = rp.frequency_ci_Hz;
+    r_.resonance_damping = rp.damping_ratio;
+    r_.resonance_damping_ci = rp.damping_ci;
+    r_.resonance_periods = rp.periods;
+    r_.resonance_found_in = rp.found_in;
+  }
   const MotionRegression::Fit& f = reg_.fit();
   using R = MotionRegression;
   const auto th = [&](int i) { return static_cast<float>(f.theta[static_cast<std::size_t>(i)]); };

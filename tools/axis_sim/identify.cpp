@@ -129,6 +129,11 @@ std::vector<SimConfig> random_plants(const SimConfig& cfg, int n, std::uint64_t 
     f.fs_neg_N = f.fs_pos_N * neg;
     f.stribeck_velocity_mps = log_uni(1e-3, 1e-2);
     c.disturbances.cogging_period_m = uni(0.5e-3, 2e-3);
+    if (c.plant_model == "two-mass") {  // the mode too, and the encoder on either side
+      c.resonance_hz = log_uni(30.0, 120.0);
+      c.damping_ratio = uni(0.02, 0.1);
+      c.encoder_side = i % 2 == 0 ? "motor" : "load";
+    }
     c.disturbances.seed = seed * 1000003ULL + static_cast<std::uint64_t>(i) + 1;
     out.push_back(c);
   }
@@ -233,9 +238,10 @@ std::string take_identify_flags(int argc, char** argv, IdentifyOptions& o, std::
       has_value = true;
     }
     static const char* const kOwn[] = {
-        "--window",     "--brake-margin", "--ramp-rate",    "--threshold",        "--lag",           "--speeds",
-        "--repeats",    "--accel",        "--settle",       "--max-command",      "--margin-o",      "--margin-u",
-        "--breakaways", "--ls-window",    "--ls-min-speed", "--benchmark-random", "--benchmark-seed"};
+        "--window",           "--brake-margin",   "--ramp-rate",     "--threshold", "--lag",
+        "--speeds",           "--repeats",        "--accel",         "--settle",    "--max-command",
+        "--margin-o",         "--margin-u",       "--breakaways",    "--ls-window", "--ls-min-speed",
+        "--benchmark-random", "--benchmark-seed", "--resonance-tone"};
     if (std::find_if(std::begin(kOwn), std::end(kOwn), [&](const char* k) { return name == k; }) == std::end(kOwn)) {
       rest.push_back(argv[i]);
       continue;
@@ -270,6 +276,7 @@ std::string take_identify_flags(int argc, char** argv, IdentifyOptions& o, std::
     if (name == "--margin-o") id.margin_o = f;
     if (name == "--margin-u") id.margin_u = f;
     if (name == "--ls-min-speed") id.ls_min_speed_fraction = f;
+    if (name == "--resonance-tone") id.resonance_tone_N = f;
     if (name == "--threshold" || name == "--repeats" || name == "--breakaways" || name == "--ls-window" ||
         name == "--benchmark-random" || name == "--benchmark-seed") {
       if (x != std::floor(x) || std::fabs(x) > 1e6) return name + ": not an integer: '" + value + "'";
@@ -384,6 +391,15 @@ int single(const Options& o, const IdentificationConfig& id, bool steps) {
     j["recommended_fu_neg_N"] = json_number(r.fu_neg_N, 6);
     j["margin_o"] = json_number(r.margin_o, 6);
     j["margin_u"] = json_number(r.margin_u, 6);
+    if (id.resonance_tone_N > 0.0F) {
+      j["resonance_found"] = r.resonance_found;
+      j["resonance_Hz"] = json_number(r.resonance_Hz, 6);
+      j["ci95_resonance_Hz"] = json_number(r.resonance_ci_Hz, 4);
+      j["resonance_damping_ratio"] = json_number(r.resonance_damping, 6);
+      j["ci95_resonance_damping_ratio"] = json_number(r.resonance_damping_ci, 4);
+      j["resonance_periods"] = r.resonance_periods;
+      j["resonance_periods_found"] = r.resonance_found_in;
+    }
     j["eq5_eq6_hold"] = r.eq5_eq6_hold;
     j["eq5_eq6_hold_true_plant"] = holds_true;
     j["duration_s"] = json_number(run.duration_s, 6);
@@ -407,6 +423,24 @@ int single(const Options& o, const IdentificationConfig& id, bool steps) {
   for (const auto& x : q) {
     std::printf("%-12s %7s %11.4f %11.4f %11.4f %+8.2f %%%s\n", x.name, x.unit, x.truth, x.measured, x.ci, x.error_pct,
                 x.covered() ? "" : "  (truth outside the interval)");
+  }
+  if (id.resonance_tone_N > 0.0F) {
+    const sim_hal::PlantModelParams pm = plant_model(o.cfg);
+    const double truth = pm.model == sim_hal::PlantModel::two_mass ? sim_hal::two_mass_resonance_Hz(pm.two_mass) : 0.0;
+    if (r.resonance_found) {
+      std::printf(
+          "resonance: %.2f +- %.2f Hz (true %.2f Hz, %+.2f %%), damping ratio %.4f +- %.4f (true %.4f); %u of %u "
+          "periods\n",
+          static_cast<double>(r.resonance_Hz), static_cast<double>(r.resonance_ci_Hz), truth,
+          truth > 0.0 ? 100.0 * (static_cast<double>(r.resonance_Hz) - truth) / truth : 0.0,
+          static_cast<double>(r.resonance_damping), static_cast<double>(r.resonance_damping_ci),
+          pm.two_mass.damping_ratio, static_cast<unsigned>(r.resonance_found_in),
+          static_cast<unsigned>(r.resonance_periods));
+    } else {
+      std::printf("resonance: none found in %g..%g Hz (%u of %u periods found one)\n",
+                  static_cast<double>(id.resonance_min_hz), static_cast<double>(id.resonance_max_hz),
+                  static_cast<unsigned>(r.resonance_found_in), static_cast<unsigned>(r.resonance_periods));
+    }
   }
   std::printf("least squares: %u rows in %u batches, residual %.4f N rms; fs from %u + %u ramps\n",
               static_cast<unsigned>(r.ls_rows), static_cast<unsigned>(r.ls_batches),
@@ -501,8 +535,23 @@ int benchmark_random(const Options& o, const IdentifyOptions& io) {
   std::vector<std::size_t> covered(nq, 0);
   std::size_t aborted = 0;
   double max_duration = 0.0;
+  // The resonance (two-mass plants with --resonance-tone): found, |error| and coverage of frequency and damping.
+  const bool resonance = o.cfg.plant_model == "two-mass" && io.id.resonance_tone_N > 0.0F;
+  std::vector<double> res_err, res_ci, zeta_err;
+  std::size_t res_found = 0, res_covered = 0, zeta_covered = 0;
   for (const SimConfig& c : configs) {
     const IdentifyRun run = run_identification(c, io.id);
+    if (resonance && run.result.resonance_found) {
+      const auto& r = run.result;
+      const double truth = sim_hal::two_mass_resonance_Hz(plant_model(c).two_mass);
+      ++res_found;
+      res_err.push_back(100.0 * std::fabs(static_cast<double>(r.resonance_Hz) - truth) / truth);
+      res_ci.push_back(100.0 * static_cast<double>(r.resonance_ci_Hz) / truth);
+      res_covered += std::fabs(static_cast<double>(r.resonance_Hz) - truth) <= static_cast<double>(r.resonance_ci_Hz);
+      zeta_err.push_back(std::fabs(static_cast<double>(r.resonance_damping) - c.damping_ratio));
+      zeta_covered += std::fabs(static_cast<double>(r.resonance_damping) - c.damping_ratio) <=
+                      static_cast<double>(r.resonance_damping_ci);
+    }
     if (run.result.status != IdentStatus::done) {
       ++aborted;
       continue;
@@ -532,6 +581,23 @@ int benchmark_random(const Options& o, const IdentifyOptions& io) {
                           {"met", ok}};
   }
   j["quantities"] = per;
+  if (resonance) {
+    const double n = static_cast<double>(configs.size());
+    const double coverage = res_found ? 100.0 * static_cast<double>(res_covered) / static_cast<double>(res_found) : 0.0;
+    const bool ok = res_found == configs.size() && percentile(res_err, 1.0) <= 5.0 && coverage >= 95.0;
+    met = met && ok;
+    j["resonance"] = {
+        {"found", res_found},
+        {"found_pct", json_number(100.0 * static_cast<double>(res_found) / n, 4)},
+        {"worst_error_pct", json_number(percentile(res_err, 1.0), 4)},
+        {"p95_error_pct", json_number(percentile(res_err, 0.95), 4)},
+        {"median_ci95_pct", json_number(percentile(res_ci, 0.5), 4)},
+        {"coverage_pct", json_number(coverage, 4)},
+        {"damping_worst_error", json_number(percentile(zeta_err, 1.0), 4)},
+        {"damping_coverage_pct",
+         json_number(res_found ? 100.0 * static_cast<double>(zeta_covered) / static_cast<double>(res_found) : 0.0, 4)},
+        {"met", ok}};
+  }
   j["target_met"] = met;
   j["max_duration_s"] = json_number(max_duration, 6);
   if (o.json) {
@@ -553,6 +619,16 @@ int benchmark_random(const Options& o, const IdentifyOptions& io) {
                 names[i].name, x["worst_error_pct"].get<double>(), x["p95_error_pct"].get<double>(),
                 x["median_ci95_pct"].get<double>(), x["coverage_pct"].get<double>(),
                 x["met"].get<bool>() ? "met" : "MISSED", target_pct(names[i].name));
+  }
+  if (resonance) {
+    const auto& x = j["resonance"];
+    std::printf(
+        "resonance (30..120 Hz, damping 0.02..0.1, encoder on motor and load alternately): found in %zu of %zu; "
+        "|error| worst %.2f %%, 95th %.2f %%, median CI %.2f %%, coverage %.1f %% (%s: found in all, within 5 %%, "
+        "coverage >= 95 %%); damping |error| worst %.4f, coverage %.1f %%\n",
+        res_found, configs.size(), x["worst_error_pct"].get<double>(), x["p95_error_pct"].get<double>(),
+        x["median_ci95_pct"].get<double>(), x["coverage_pct"].get<double>(), x["met"].get<bool>() ? "met" : "MISSED",
+        x["damping_worst_error"].get<double>(), x["damping_coverage_pct"].get<double>());
   }
   std::printf("longest run %.2f s; target %s\n", max_duration, met ? "met" : "MISSED");
   return met ? 0 : 1;

@@ -22,6 +22,7 @@
 
 #include "firmware/axis/ident_regression.hpp"
 #include "firmware/axis/params.hpp"
+#include "firmware/axis/resonance_probe.hpp"
 
 namespace firmware::axis {
 
@@ -73,6 +74,17 @@ struct IdentificationConfig {
   float excitation_fraction = 0.25F;
   // The largest Stribeck velocity the intervals allow for (the Stribeck term left at the slowest speed).
   float stribeck_velocity_max_mps = 0.01F;
+  // The resonance probe (resonance_probe.hpp): with resonance_tone_N > 0, one more segment each way at the slowest
+  // speed with a multisine force of that amplitude per tone at harmonics of resonance_base_hz from resonance_min_hz
+  // to resonance_max_hz on top of the velocity loop; the mode's frequency and damping from each period. Off by
+  // default: a rigid axis has none, and the probe adds two segments.
+  float resonance_tone_N = 0.0F;  // the lowest tone; the others in proportion to their frequency
+  float resonance_base_hz = 5.0F;
+  float resonance_min_hz = 15.0F;
+  float resonance_max_hz = 250.0F;
+  // The probe's periods count only while the encoder side moves faster than this (sliding, out of the Stribeck
+  // region: friction a constant force); the multisine may swing the speed well below the segment's.
+  float resonance_min_speed_mps = 0.005F;
   float excitation_hz = 5.0F;
   // Safety. The position stays within +-travel_window_m of where the identification started: segments turn
   // 2*brake_margin_m inside it, and the run aborts (command 0) once the position is brake_margin_m from its edge.
@@ -156,6 +168,14 @@ struct IdentificationResult {
   std::uint16_t ls_batches = 0;     // batches of rows the intervals take as independent
   std::uint8_t breakaways_pos = 0;  // ramps that measured fs, per direction
   std::uint8_t breakaways_neg = 0;
+  // The resonance probe's result (resonance_tone_N > 0): found when most of its periods found a mode in the band.
+  bool resonance_found = false;
+  float resonance_Hz = 0.0F;
+  float resonance_ci_Hz = 0.0F;
+  float resonance_damping = 0.0F;
+  float resonance_damping_ci = 0.0F;
+  std::uint8_t resonance_periods = 0;  // periods fitted, and of them with a mode in the band
+  std::uint8_t resonance_found_in = 0;
   // Recommended for Eq. (4), per direction, and the margins used.
   float fo_pos_N = 0.0F;
   float fo_neg_N = 0.0F;
@@ -191,6 +211,7 @@ class Identifier {
   float step_ramp(std::int32_t rel_counts) noexcept;
   float step_move(std::int32_t pos_counts) noexcept;
   void regress(std::int32_t pos_counts) noexcept;
+  float probe(std::int32_t pos_counts) noexcept;
   void finish() noexcept;
   [[nodiscard]] IdentPhase phase_of(int step) const noexcept;
   [[nodiscard]] float limit(float command) const noexcept;
@@ -237,6 +258,11 @@ class Identifier {
   bool cruising_ = false;    // the reference reached the segment's speed (then modulated)
   bool modulated_ = false;   // the excitation is on in this segment
   float modulation_ = 0.0F;  // its amplitude, a fraction of the speed
+  bool resonating_ = false;  // a resonance probe segment
+  bool probing_ = false;     // its lock-in is running (cruising, sliding)
+  bool resonance_on_ = false;
+  int measured_end_ = 0;  // the step after the last measured segment
+  ResonanceProbe probe_{};
   std::uint32_t cruise_ticks_ = 0;
   std::uint32_t at_speed_ticks_ = 0;
   std::uint32_t planned_ticks_ = 0;
@@ -253,8 +279,9 @@ class Identifier {
   MotionRegression reg_{};
   std::array<float, kHistory> forces_{};
   int delay_ticks_ = 0;
-  std::int32_t min_step_counts_ = 1;  // along dir_, per tick, for a row
-  std::int32_t prev_counts_ = 0;      // the position of the tick before
+  std::int32_t min_step_counts_ = 1;   // along dir_, per tick, for a row
+  std::int32_t probe_min_counts_ = 1;  // for the resonance probe
+  std::int32_t prev_counts_ = 0;       // the position of the tick before
   // A run: consecutive ticks fast enough, with running sums from its first tick: the work of the force, sum F dp,
   // and sum dp^2, of the positions and of the velocity loop's reference r (counts, not rounded: the instruments).
   // Rows are cut at boundaries every ls_window_ticks ticks; a boundary's velocity is the central difference over
