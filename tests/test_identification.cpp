@@ -343,3 +343,31 @@ TEST_CASE(
   CHECK(fc >= 54);
   CHECK(J >= 27);
 }
+
+TEST_CASE("identification: the resonance probe finds the two-mass mode on either side, and none on a rigid axis",
+          "[identification]") {
+  IdentificationConfig id;
+  id.resonance_tone_N = 0.05F;
+  for (const char* side : {"motor", "load"}) {
+    CAPTURE(side);
+    SimConfig c;
+    c.plant_model = "two-mass";
+    c.resonance_hz = 60.0;
+    c.encoder_side = side;
+    c.kp = 7000.0;  // gains the certificate passes on this plant (docs/compensation.md)
+    c.kd = 150.0;
+    c.stability_check = 0;
+    const auto run = axis_sim::run_identification(c, id);
+    const IdentificationResult& r = run.result;
+    REQUIRE(r.status == IdentStatus::done);
+    REQUIRE(r.resonance_found);
+    CHECK(std::fabs(r.resonance_Hz - 60.0F) < 3.0F);
+    CHECK(std::fabs(r.resonance_Hz - 60.0F) <= r.resonance_ci_Hz);
+    CHECK(std::fabs(r.resonance_damping - 0.05F) < 0.02F);
+    CHECK(r.resonance_found_in >= 3);
+  }
+  const auto rigid = axis_sim::run_identification(SimConfig{}, id);
+  REQUIRE(rigid.result.status == IdentStatus::done);
+  CHECK_FALSE(rigid.result.resonance_found);
+  CHECK(rigid.result.resonance_periods >= 3);
+}
