@@ -481,8 +481,8 @@ void Identifier::regress(std::int32_t pos_counts) noexcept {
   ++run_ticks_;
   const auto L = static_cast<std::uint32_t>(smooth_ticks_);
   const auto M = static_cast<std::uint32_t>(cfg_.ls_window_ticks);
-  const double m = metres_per_count_;
-  const double T = dt_s_;
+  const auto m = static_cast<double>(metres_per_count_);
+  const auto T = static_cast<double>(dt_s_);
   if (pending_open_ && run_ticks_ == pending_tick_ + L) {
     const double v = static_cast<double>(diff_counts(pos_counts, pending_.p_before)) * m / (2.0 * L * T);
     const double vr = (ref - pending_.r_before) * m / (2.0 * L * T);
