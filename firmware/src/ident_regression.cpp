@@ -66,6 +66,21 @@ double student_t95(int dof) noexcept {
   return z + (z * z * z + z) / (4.0 * v) + (5.0 * z * z * z * z * z + 16.0 * z * z * z + 3.0 * z) / (96.0 * v * v);
 }
 
+MeanInterval mean_t95(const float* x, int n) noexcept {
+  MeanInterval r;
+  if (n < 1) return r;
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) sum += static_cast<double>(x[i]);
+  r.mean = sum / n;
+  double ss = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double d = static_cast<double>(x[i]) - r.mean;
+    ss += d * d;
+  }
+  r.half_width = n < 2 ? 0.0 : student_t95(n - 1) * std::sqrt(ss / (n - 1) / n);
+  return r;
+}
+
 template <class T>
 void MotionRegression::Sums<T>::add(const Vector& phi, const Vector& z, double y) noexcept {
   for (int i = 0; i < kParams; ++i) {

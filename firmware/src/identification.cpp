@@ -526,16 +526,9 @@ namespace {
 // whole lag correction (the lag is estimated, not measured). n = 1 gives the systematic part only.
 void mean_ci(const std::array<float, IdentificationConfig::kMaxBreakaways>& x, int n, float systematic, float& mean,
              float& half) noexcept {
-  double sum = 0.0;
-  for (int i = 0; i < n; ++i) sum += static_cast<double>(x[static_cast<std::size_t>(i)]);
-  const double mu = sum / n;
-  double ss = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const double d = static_cast<double>(x[static_cast<std::size_t>(i)]) - mu;
-    ss += d * d;
-  }
-  mean = static_cast<float>(mu);
-  half = systematic + (n < 2 ? 0.0F : static_cast<float>(student_t95(n - 1) * std::sqrt(ss / (n - 1) / n)));
+  const MeanInterval m = mean_t95(x.data(), n);
+  mean = static_cast<float>(m.mean);
+  half = systematic + static_cast<float>(m.half_width);
 }
 
 }  // namespace

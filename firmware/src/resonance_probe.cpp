@@ -229,15 +229,7 @@ ResonanceProbe::Result ResonanceProbe::result() const noexcept {
     return r;
   }
   const auto half_width = [&](const std::array<float, kMaxPeriods>& x) {
-    double sum = 0.0;
-    for (int i = 0; i < found_; ++i) sum += static_cast<double>(x[static_cast<std::size_t>(i)]);
-    const double mu = sum / found_;
-    double ss = 0.0;
-    for (int i = 0; i < found_; ++i) {
-      const double e = static_cast<double>(x[static_cast<std::size_t>(i)]) - mu;
-      ss += e * e;
-    }
-    return static_cast<float>(student_t95(found_ - 1) * std::sqrt(ss / (found_ - 1) / found_));
+    return static_cast<float>(mean_t95(x.data(), found_).half_width);
   };
   r.frequency_Hz = static_cast<float>(hz);
   r.damping_ratio = static_cast<float>(zeta);

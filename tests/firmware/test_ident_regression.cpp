@@ -109,3 +109,12 @@ TEST_CASE("ident regression: the solve takes one LU per step, and gives what sol
   }
   CHECK(a.solve_step());  // done stays done
 }
+
+TEST_CASE("ident regression: the mean and its Student's t half-width", "[identification]") {
+  const float x[] = {1.0F, 2.0F, 3.0F};
+  const auto m = firmware::axis::mean_t95(x, 3);
+  CHECK(m.mean == Approx(2.0));
+  CHECK(m.half_width == Approx(4.303 / std::sqrt(3.0)));
+  CHECK(firmware::axis::mean_t95(x, 1).half_width == 0.0);  // one value: no spread
+  CHECK(firmware::axis::mean_t95(x, 0).mean == 0.0);
+}

@@ -30,7 +30,6 @@ class MotionRegression {
 
   using Vector = std::array<double, kParams>;
 
-  void reset() noexcept { *this = MotionRegression{}; }
   // One window: the regressors phi (MotionRegression::Index order), their instruments z and the force sum y.
   void add(const Vector& phi, const Vector& z, double y) noexcept;
   void end_batch() noexcept;
@@ -93,5 +92,12 @@ class MotionRegression {
 
 // The two-sided 95 % quantile of Student's t with dof degrees of freedom (dof >= 1).
 double student_t95(int dof) noexcept;
+
+// The mean of x[0..n) and its 95 % half-width, Student's t over the spread (0 for n < 2).
+struct MeanInterval {
+  double mean = 0.0;
+  double half_width = 0.0;
+};
+MeanInterval mean_t95(const float* x, int n) noexcept;
 
 }  // namespace firmware::axis
