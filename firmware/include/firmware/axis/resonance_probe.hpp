@@ -12,7 +12,8 @@
 // periods find none.
 //
 // Bounded work per tick: two complex rotations per tone (the excitation's and the lock-in's oscillators, reset every
-// period so that they do not drift); at the end of a period two small QR solves. No heap; Eigen only in the .cpp.
+// period so that they do not drift); in the tick that ends a period five QR solves of 32 x 6 (the fit, the test
+// without the mode, three reweighted passes), not yet timed on the target. No heap; Eigen only in the .cpp.
 #pragma once
 
 #include <array>
