@@ -1044,6 +1044,33 @@ TEST_CASE("cia402 drive node: TPDOs held by a delay are dropped when the node le
   }
 }
 
+// Found by tests/fuzz/fuzz_drive_node: with a delay in SYNCs, an event-driven TPDO queued on every elapse_us() while
+// no SYNC came, and the next SYNC released all of them at once (25 TPDO1 frames). A TPDO has one transmit buffer:
+// a newer event frame replaces the one still held, and the SYNC's own TPDOs keep one frame per SYNC of delay.
+TEST_CASE("cia402 drive node: a delay holds one event-driven TPDO per PDO and not a burst", "[cia402][fuzz]") {
+  Rig rig;
+  const std::uint32_t t1 = co::tpdo_id(1, kNode);
+  rig.ok(co::kTpdoCommunication, 5, 1, 2);  // TPDO1 (on change): event timer 1 ms as well
+  rig.nmt(co::NmtCommand::start);
+  rig.take();
+  rig.node.set_tpdo_delay_syncs(1);
+  for (int i = 0; i < 40; ++i) rig.node.elapse_us(1000);  // time passes, no SYNC: the timer fires 40 times
+  CHECK(rig.take_id(t1).empty());
+  rig.sync();
+  CHECK(rig.take_id(t1).size() == 1);  // the newest content, once
+  rig.sync();
+  CHECK(rig.take_id(t1).size() <= 1);
+  // The SYNC's own TPDO2 still comes out one per SYNC, a SYNC late.
+  rig.node.set_tpdo_delay_syncs(2);
+  for (int i = 0; i < 3; ++i) rig.sync();
+  rig.node.set_tpdo_delay_syncs(0);
+  rig.take();
+  rig.sync();  // the one held since two SYNCs ago, and the new one at once
+  CHECK(rig.take_id(co::tpdo_id(2, kNode)).size() == 2);
+  rig.sync();  // the last held one, and the new one
+  CHECK(rig.take_id(co::tpdo_id(2, kNode)).size() == 2);
+}
+
 // Found by tests/fuzz/fuzz_drive_node: a PDO could be given one of CiA 301's restricted CAN-IDs (here the node's own
 // SDO response id, 0x580 + n), and its TPDOs then went out as malformed "SDO responses".
 TEST_CASE("cia402 drive node: a PDO refuses a restricted COB-ID", "[cia402][fuzz]") {

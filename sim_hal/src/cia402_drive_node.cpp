@@ -506,16 +506,30 @@ void Cia402DriveNode::send_tpdo(int k) noexcept {
   t.last_len = f.len;
   std::copy(f.data.begin(), f.data.begin() + 8, t.last_data.begin());
   t.last_send_us = now_us_;
-  send_tpdo_frame(f);
+  send_tpdo_frame(k, f);
 }
 
-void Cia402DriveNode::send_tpdo_frame(const hal::CanFrame& f) noexcept {
+void Cia402DriveNode::send_tpdo_frame(int k, const hal::CanFrame& f) noexcept {
   if (drop_all_ || drop_next_ > 0) {
     if (!drop_all_) drop_next_--;
     counters_.tpdo_dropped++;
     return;
   }
   if (delay_us_ > 0 || delay_syncs_ > 0) {
+    // A TPDO has one transmit buffer: an event-driven frame still held is replaced by the newer one, so time passing
+    // without SYNCs cannot pile them up into a burst (found by tests/fuzz/fuzz_drive_node: 25 TPDO1 at one SYNC).
+    // Synchronous TPDOs keep one frame per SYNC of delay: that is the delay being modelled.
+    const bool event = tpdo_[k].type >= 254;
+    if (event) {
+      for (std::size_t i = 0; i < delayed_count_; ++i) {
+        Delayed& held = delayed_[(delayed_head_ + i) % kMaxDelayed];
+        if (held.event && held.pdo == k) {
+          held.frame = f;
+          counters_.tpdo_dropped++;
+          return;
+        }
+      }
+    }
     if (delayed_count_ == kMaxDelayed) {  // full: the oldest is lost
       delayed_head_ = (delayed_head_ + 1) % kMaxDelayed;
       delayed_count_--;
@@ -525,6 +539,8 @@ void Cia402DriveNode::send_tpdo_frame(const hal::CanFrame& f) noexcept {
     d.frame = f;
     d.due_sync = counters_.syncs + delay_syncs_;
     d.due_us = now_us_ + delay_us_;
+    d.pdo = k;
+    d.event = event;
     delayed_count_++;
     counters_.tpdo_delayed++;
     return;

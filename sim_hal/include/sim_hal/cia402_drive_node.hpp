@@ -224,6 +224,8 @@ class Cia402DriveNode {
     hal::CanFrame frame;
     std::uint64_t due_sync = 0;
     std::uint64_t due_us = 0;
+    int pdo = 0;         // which TPDO
+    bool event = false;  // event-driven (type 254/255): a newer one replaces it while held
   };
   struct SdoAbort {
     std::uint16_t index = 0;
@@ -254,7 +256,7 @@ class Cia402DriveNode {
   void plant_advance(double command, double dt_s) noexcept;
   void plant_reset(double x_m) noexcept;
   void send_tpdo(int k) noexcept;
-  void send_tpdo_frame(const hal::CanFrame& f) noexcept;
+  void send_tpdo_frame(int k, const hal::CanFrame& f) noexcept;
   void release_delayed() noexcept;
   void service_event_tpdos() noexcept;
   bool pack_tpdo(const Pdo& p, hal::CanFrame& f) const noexcept;
