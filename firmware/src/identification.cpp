@@ -47,7 +47,8 @@ bool config_ok(const IdentificationConfig& c) noexcept {
       !in_range(c.breakaway_preload, 0.0F, 0.99F) || c.ls_window_ticks < 2 || c.ls_window_ticks > 200 ||
       !in_range(c.ls_min_speed_fraction, 0.05F, 1.0F) || !in_range(c.excitation_fraction, 0.0F, 0.5F) ||
       !in_range(c.excitation_hz, 0.01F, 100.0F) || !in_range(c.stribeck_velocity_max_mps, 1e-6F, 10.0F) ||
-      !in_range(c.resonance_tone_N, 0.0F, 1e3F) || !in_range(c.resonance_min_speed_mps, 0.0F, 100.0F)) {
+      !in_range(c.resonance_tone_N, 0.0F, 1e3F) || !in_range(c.resonance_min_speed_mps, 0.0F, 100.0F) ||
+      c.resonance_segments < 2 || c.resonance_segments > 8 || c.resonance_segments % 2 != 0) {
     return false;
   }
   if (!in_range(c.travel_window_m, 1e-9F, 1e3F) || !in_range(c.brake_margin_m, 1e-12F, c.travel_window_m) ||
@@ -137,7 +138,7 @@ bool Identifier::start(const IdentificationConfig& cfg, const AxisParams& axis) 
                                          cfg.resonance_max_hz, axis.control_rate_hz)) {
     return false;  // invalid_config
   }
-  steps_ = measured_end_ + (resonance_on_ ? 2 : 0) + 1;
+  steps_ = measured_end_ + (resonance_on_ ? cfg.resonance_segments : 0) + 1;
   // The boundary velocities' half-span L: a central difference over +-L ticks attenuates the excitation's velocity
   // swing by sinc(2 pi f L T), which biases J high by (2 pi f L T)^2 / 6 (0.8 % with L = 7 at 5 Hz, 0.07 % with 2);
   // its count quantisation does not bias J, the instruments take it out.
@@ -435,6 +436,8 @@ float Identifier::probe(std::int32_t pos_counts) noexcept {
   const bool on = cruising_ && !decelerating_;
   // Sliding is all the probe needs (friction then a constant force), above the Stribeck region.
   if (!on || along < probe_min_counts_) {
+    // The multisine stopped a slide that a period had begun on: less of it from the next period.
+    if (on && probe_.period_open()) probe_.lower_level();
     if (probing_) probe_.discard_period();
     probing_ = on;
     return on ? probe_.excitation() : 0.0F;

@@ -47,7 +47,7 @@ bool ResonanceProbe::configure(float tone_N, float base_hz, float min_hz, float 
     ex_im_[k] = std::sin(phase_[k]);
   }
   discard_period();
-  amplitude_N_ = tone_N;
+  amplitude_N_ = next_amplitude_N_ = tone_N_ = tone_N;
   dt_s_ = 1.0F / rate_hz;
   min_hz_ = min_hz;
   max_hz_ = max_hz;
@@ -73,7 +73,14 @@ float ResonanceProbe::excitation() noexcept {
       ex_re_[k] = re;
     }
   }
-  return amplitude_N_ * u;
+  const float out = amplitude_N_ * u;
+  if (clock_ == 0) amplitude_N_ = next_amplitude_N_;  // a new level only where a period begins
+  return out;
+}
+
+void ResonanceProbe::lower_level() noexcept {
+  const float lowest = kMinLevel * tone_N_;
+  next_amplitude_N_ = next_amplitude_N_ * kLevelStep > lowest ? next_amplitude_N_ * kLevelStep : lowest;
 }
 
 void ResonanceProbe::sample(float force_N, std::int32_t displacement_counts, int delay_ticks) noexcept {

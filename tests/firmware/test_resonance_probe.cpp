@@ -29,7 +29,9 @@ std::vector<double> w_to_z(const double* w, int degree) {
 
 // Runs the probe for `periods` periods on the sampled plant, the force its excitation plus a constant push, the
 // positions quantised to 1 um counts as an encoder does.
-ResonanceProbe::Result probe_plant(const st::LinearPlant& plant, float tone_N, int periods) {
+// lower_at: the ticks at which the level is lowered (lower_level()), as the identification does when a slide stops.
+ResonanceProbe::Result probe_plant(const st::LinearPlant& plant, float tone_N, int periods,
+                                   const std::vector<int>& lower_at = {}) {
   st::PlantPolys polys;
   REQUIRE(st::sample(plant, 1e-3, polys));
   const auto den = w_to_z(polys.den, polys.degree);
@@ -41,6 +43,9 @@ ResonanceProbe::Result probe_plant(const st::LinearPlant& plant, float tone_N, i
   long last_count = 0;
   const int ticks = 200 * periods + 201;
   for (int k = 0; k < ticks; ++k) {
+    for (int at : lower_at) {
+      if (k == at) probe.lower_level();
+    }
     u.push_back(2.0 + static_cast<double>(probe.excitation()));
     // y[k] from u[0..k-1]: den_n y[k] = sum num_i u[k - n + i] - sum_{i<n} den_i y[k - n + i], with u[k] not yet in.
     double acc = 0.0;
@@ -76,6 +81,34 @@ TEST_CASE("resonance probe: finds the two-mass mode on either encoder side", "[i
       CHECK(r.periods >= 7);  // the first period waits for the multisine's start
     }
   }
+}
+
+TEST_CASE("resonance probe: a lowered level takes effect where a period begins and the periods still pool",
+          "[identification]") {
+  const auto plant =
+      st::two_mass_plant(st::two_mass_from_resonance(2.0, 0.8, 60.0, 0.05, 1.0, 1.0, st::EncoderSide::motor));
+  // Lowered in the periods of ticks 600..799 and 1000..1199: each takes effect from the next period on, never
+  // inside a period (the multisine stays periodic over every period the lock-in sums).
+  ResonanceProbe ref, low;
+  REQUIRE(ref.configure(0.5F, 5.0F, 15.0F, 250.0F, 1000.0F));
+  REQUIRE(low.configure(0.5F, 5.0F, 15.0F, 250.0F, 1000.0F));
+  int wrong = 0;
+  for (int k = 0; k < 1600; ++k) {
+    if (k == 650 || k == 1130) low.lower_level();
+    const float scale = k < 800 ? 1.0F : (k < 1200 ? ResonanceProbe::kLevelStep : 0.49F);
+    const float e_ref = ref.excitation();
+    wrong += std::fabs(low.excitation() - scale * e_ref) > 1e-5F * (1.0F + std::fabs(e_ref)) ? 1 : 0;
+  }
+  CHECK(wrong == 0);
+  const ResonanceProbe::Result r = probe_plant(plant, 0.5F, 10, {650, 1130});
+  REQUIRE(r.found);
+  CHECK(std::fabs(r.frequency_Hz - 60.0F) < 0.02F * 60.0F);
+  CHECK(std::fabs(r.damping_ratio - 0.05F) < 0.02F);
+  // Never below kMinLevel of the configured amplitude.
+  ResonanceProbe p;
+  REQUIRE(p.configure(0.5F, 5.0F, 15.0F, 250.0F, 1000.0F));
+  for (int i = 0; i < 20; ++i) p.lower_level();
+  CHECK(p.level() == Approx(ResonanceProbe::kMinLevel));
 }
 
 TEST_CASE("resonance probe: a rigid axis has no mode", "[identification]") {

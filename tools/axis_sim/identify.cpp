@@ -165,9 +165,13 @@ void print_help() {
       "  --breakaways N        break-away ramps per direction, 1 to 4 (fs is their mean) [default %d]\n"
       "  --ls-window TICKS     ticks per row of the least-squares fit of J, B, fc [default %d]\n"
       "  --ls-min-speed X      rows only while faster than X times the segment's speed [default %g]\n"
-      "  --resonance-tone N    the resonance probe: one more segment each way with a multisine force (32 harmonics\n"
-      "                        of 5 Hz, 15..250 Hz, the lowest N newtons, the others in proportion to frequency);\n"
-      "                        prints the mode's frequency and damping with their 95 %% intervals. 0: off [default]\n"
+      "  --resonance-tone N    the resonance probe: more segments at the fastest speed with a multisine force (32\n"
+      "                        harmonics of 5 Hz, 15..250 Hz, the lowest N newtons, the others in proportion to\n"
+      "                        frequency); prints the mode's frequency and damping with their 95 %% intervals.\n"
+      "                        0: off [default]\n"
+      "  --resonance-segments N  the probe's segments, back and forth: 2, 4, 6 or 8 [default %d]; a period in which\n"
+      "                        the encoder side stopped sliding lowers the multisine by 0.7 for the next ones\n"
+      "  --velocity-loop-scale X  the segments' velocity loop: Kp_v = X*Kd, Ki_v = X^2*Kp [default %g]\n"
       "  --accel M/S2          reference acceleration of a segment [default %g]\n"
       "  --settle S            time within %g %% of the speed before averaging [default %g]\n"
       "  --max-command N       |command| limit during identification (and the torque limit) [default %g]\n"
@@ -183,6 +187,9 @@ void print_help() {
       "                        --load-random, ...): worst and 95th percentile |error|, median 95 %% interval and\n"
       "                        how often the interval covers the truth, per quantity; exit status 1 if a target is\n"
       "                        missed (|error| within 5 %% for fs, fc, 10 %% for B, J; coverage at least 95 %%)\n"
+      "  --benchmark-csv FILE  with --benchmark-random: one CSV row per plant (its truth, status, reason, the "
+      "measured\n"
+      "                        fs+, fc+, J, the resonance with their 95 %% intervals) for a plot or a closer look\n"
       "  --benchmark-seed S    the random plants' seed [default 1]; with --plant two-mass the resonance (30..120 Hz),\n"
       "                        its damping ratio (0.02..0.1) and the encoder side (alternately) are drawn too\n"
       "  --check-steps         also run the benchmark's 12 steps (axis-sim sweep) on the identified plant(s) with\n"
@@ -211,7 +218,8 @@ void print_help() {
       static_cast<double>(d.travel_window_m), static_cast<double>(d.brake_margin_m),
       static_cast<double>(d.ramp_rate_Nps), d.motion_threshold_counts, static_cast<double>(d.breakaway_lag_s),
       static_cast<double>(d.speeds_mps[0]), static_cast<double>(d.speeds_mps[1]), d.repeats, d.breakaway_repeats,
-      d.ls_window_ticks, static_cast<double>(d.ls_min_speed_fraction), static_cast<double>(d.accel_mps2),
+      d.ls_window_ticks, static_cast<double>(d.ls_min_speed_fraction), d.resonance_segments,
+      static_cast<double>(d.velocity_loop_scale), static_cast<double>(d.accel_mps2),
       100.0 * static_cast<double>(d.settle_band), static_cast<double>(d.settle_time_s),
       static_cast<double>(d.max_command), static_cast<double>(d.margin_o), static_cast<double>(d.margin_u));
 }
@@ -227,6 +235,7 @@ struct IdentifyOptions {
   bool check_steps = false;
   int random_plants = 0;  // --benchmark-random N
   std::uint64_t random_seed = 1;
+  std::string csv_path;  // --benchmark-csv FILE: one row per random plant
 };
 
 // Takes the identification's own flags out of argv (into id) and leaves the rest for parse_options.
@@ -245,11 +254,27 @@ std::string take_identify_flags(int argc, char** argv, IdentifyOptions& o, std::
       value = a.substr(eq + 1);
       has_value = true;
     }
-    static const char* const kOwn[] = {
-        "--window",           "--brake-margin",   "--ramp-rate",     "--threshold", "--lag",
-        "--speeds",           "--repeats",        "--accel",         "--settle",    "--max-command",
-        "--margin-o",         "--margin-u",       "--breakaways",    "--ls-window", "--ls-min-speed",
-        "--benchmark-random", "--benchmark-seed", "--resonance-tone"};
+    static const char* const kOwn[] = {"--window",
+                                       "--brake-margin",
+                                       "--ramp-rate",
+                                       "--threshold",
+                                       "--lag",
+                                       "--speeds",
+                                       "--repeats",
+                                       "--accel",
+                                       "--settle",
+                                       "--max-command",
+                                       "--margin-o",
+                                       "--margin-u",
+                                       "--breakaways",
+                                       "--ls-window",
+                                       "--ls-min-speed",
+                                       "--benchmark-random",
+                                       "--benchmark-seed",
+                                       "--resonance-tone",
+                                       "--resonance-segments",
+                                       "--velocity-loop-scale",
+                                       "--benchmark-csv"};
     if (std::find_if(std::begin(kOwn), std::end(kOwn), [&](const char* k) { return name == k; }) == std::end(kOwn)) {
       rest.push_back(argv[i]);
       continue;
@@ -259,6 +284,11 @@ std::string take_identify_flags(int argc, char** argv, IdentifyOptions& o, std::
       value = argv[++i];
     }
     auto& id = o.id;
+    if (name == "--benchmark-csv") {
+      if (value.empty()) return "--benchmark-csv needs a file name";
+      o.csv_path = value;
+      continue;
+    }
     if (name == "--speeds") {
       id.speed_count = 0;
       std::stringstream ss(value);
@@ -285,13 +315,15 @@ std::string take_identify_flags(int argc, char** argv, IdentifyOptions& o, std::
     if (name == "--margin-u") id.margin_u = f;
     if (name == "--ls-min-speed") id.ls_min_speed_fraction = f;
     if (name == "--resonance-tone") id.resonance_tone_N = f;
+    if (name == "--velocity-loop-scale") id.velocity_loop_scale = f;
     if (name == "--threshold" || name == "--repeats" || name == "--breakaways" || name == "--ls-window" ||
-        name == "--benchmark-random" || name == "--benchmark-seed") {
+        name == "--benchmark-random" || name == "--benchmark-seed" || name == "--resonance-segments") {
       if (x != std::floor(x) || std::fabs(x) > 1e6) return name + ": not an integer: '" + value + "'";
       const int n = static_cast<int>(x);
       if (name == "--threshold") id.motion_threshold_counts = n;
       if (name == "--repeats") id.repeats = n;
       if (name == "--breakaways") id.breakaway_repeats = n;
+      if (name == "--resonance-segments") id.resonance_segments = n;
       if (name == "--ls-window") id.ls_window_ticks = n;
       if (name == "--benchmark-random") {
         if (n < 1) return "--benchmark-random: at least 1 plant";
@@ -547,8 +579,32 @@ int benchmark_random(const Options& o, const IdentifyOptions& io) {
   const bool resonance = o.cfg.plant_model == "two-mass" && io.id.resonance_tone_N > 0.0F;
   std::vector<double> res_err, res_ci, zeta_err;
   std::size_t res_found = 0, res_covered = 0, zeta_covered = 0;
+  std::FILE* csv = nullptr;
+  if (!io.csv_path.empty()) {
+    csv = std::fopen(io.csv_path.c_str(), "w");
+    if (csv == nullptr) throw std::runtime_error("cannot write " + io.csv_path);
+    std::fprintf(csv,
+                 "plant,encoder_side,J_kg,B_Nspm,fs_pos_N,fc_pos_N,resonance_Hz,damping_ratio,status,reason,"
+                 "measured_fs_pos_N,measured_fc_pos_N,measured_J_kg,ci95_J_kg,resonance_found,measured_resonance_Hz,"
+                 "ci95_resonance_Hz,measured_damping_ratio,ci95_damping_ratio,resonance_periods\n");
+  }
+  int plant_index = 0;
   for (const SimConfig& c : configs) {
     const IdentifyRun run = run_identification(c, io.id);
+    if (csv != nullptr) {
+      const auto& r = run.result;
+      const bool two_mass = c.plant_model == "two-mass";
+      std::fprintf(csv, "%d,%s,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s,%s,%.6g,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%.6g,%.6g,%u\n",
+                   plant_index++, two_mass ? c.encoder_side.c_str() : "rigid", c.plant.J_kg, c.plant.B_Nspm,
+                   c.plant.friction.fs_pos_N, c.plant.friction.fc_pos_N,
+                   two_mass ? sim_hal::two_mass_resonance_Hz(plant_model(c).two_mass) : 0.0,
+                   two_mass ? c.damping_ratio : 0.0, firmware::axis::to_string(r.status),
+                   firmware::axis::to_string(r.reason), static_cast<double>(r.fs_pos_N),
+                   static_cast<double>(r.fc_pos_N), static_cast<double>(r.J_kg), static_cast<double>(r.J_ci_kg),
+                   r.resonance_found ? 1 : 0, static_cast<double>(r.resonance_Hz),
+                   static_cast<double>(r.resonance_ci_Hz), static_cast<double>(r.resonance_damping),
+                   static_cast<double>(r.resonance_damping_ci), static_cast<unsigned>(r.resonance_periods));
+    }
     if (resonance && run.result.resonance_found) {
       const auto& r = run.result;
       const double truth = sim_hal::two_mass_resonance_Hz(plant_model(c).two_mass);
@@ -572,6 +628,7 @@ int benchmark_random(const Options& o, const IdentifyOptions& io) {
       covered[i] += q[i].covered() ? 1 : 0;
     }
   }
+  if (csv != nullptr) std::fclose(csv);
   const std::size_t done = configs.size() - aborted;
   bool met = aborted == 0 && done > 0;
   Json j{{"plants", configs.size()}, {"aborted", aborted}, {"seed", io.random_seed}};

@@ -74,11 +74,13 @@ struct IdentificationConfig {
   float excitation_fraction = 0.25F;
   // The largest Stribeck velocity the intervals allow for (the Stribeck term left at the slowest speed).
   float stribeck_velocity_max_mps = 0.01F;
-  // The resonance probe (resonance_probe.hpp): with resonance_tone_N > 0, one more segment each way at the slowest
-  // speed with a multisine force of that amplitude per tone at harmonics of resonance_base_hz from resonance_min_hz
-  // to resonance_max_hz on top of the velocity loop; the mode's frequency and damping from each period. Off by
-  // default: a rigid axis has none, and the probe adds two segments.
+  // The resonance probe (resonance_probe.hpp): with resonance_tone_N > 0, resonance_segments more segments (back and
+  // forth) at the fastest speed with a multisine force of that amplitude per tone at harmonics of resonance_base_hz
+  // from resonance_min_hz to resonance_max_hz on top of the velocity loop; the mode's frequency and damping from each
+  // period. A period in which the encoder side stopped sliding lowers the multisine for the next ones (the light
+  // motor mass of a compliant axis swings faster than it slides). Off by default: a rigid axis has none.
   float resonance_tone_N = 0.0F;  // the lowest tone; the others in proportion to their frequency
+  int resonance_segments = 4;     // 2, 4, 6 or 8
   float resonance_base_hz = 5.0F;
   float resonance_min_hz = 15.0F;
   float resonance_max_hz = 250.0F;

@@ -39,6 +39,13 @@ class ResonanceProbe {
   void sample(float force_N, std::int32_t displacement_counts, int delay_ticks) noexcept;
   // Drops a period begun but not complete (the segment ended, or the axis stuck).
   void discard_period() noexcept;
+  // The multisine at kLevelStep of its amplitude from the next period on (the periods' transforms are ratios of
+  // displacement to force, so periods at different levels add up), down to kMinLevel of the configured one.
+  void lower_level() noexcept;
+  [[nodiscard]] bool period_open() const noexcept { return n_ > 0; }
+  static constexpr float kLevelStep = 0.7F;
+  static constexpr float kMinLevel = 0.1F;
+  [[nodiscard]] float level() const noexcept { return next_amplitude_N_ / (tone_N_ > 0.0F ? tone_N_ : 1.0F); }
 
   struct Result {
     bool found = false;         // at least 3 periods found a mode inside the band, and most of them did
@@ -59,7 +66,9 @@ class ResonanceProbe {
   std::array<float, kTones> ex_re_{}, ex_im_{};    // exp(j (omega T clock + phase))
   std::array<float, kTones> lk_re_{}, lk_im_{};    // exp(-j omega T n)
   int tones_ = 0;
-  float amplitude_N_ = 0.0F;
+  float amplitude_N_ = 0.0F;       // this period's
+  float next_amplitude_N_ = 0.0F;  // from the next period on
+  float tone_N_ = 0.0F;            // as configured
   std::uint32_t period_ticks_ = 0;
   float dt_s_ = 0.0F;
   float min_hz_ = 0.0F;
