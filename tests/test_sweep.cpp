@@ -253,3 +253,42 @@ TEST_CASE("axis-sim sweep: the plant and disturbance dimensions (8/10)", "[sweep
                "exact,proposed-sampled", "--steps", "1e-3", "--stribeck", "1e-3", "--friction-spread", "0",
                "--shipped-delay-ticks", "none", "--json"}) == 0);
 }
+
+TEST_CASE("sweep: the friction drift and position ripple dimensions (9/10)", "[sweep][drift]") {
+  // The drift scales each direction's f_s and f_c after the levels and asymmetries; the design values stay.
+  GridSpec g;
+  const std::vector<FrictionSet> base = friction_sets(g);
+  g.drift_pos = 0.3;
+  g.drift_neg = -0.2;
+  const std::vector<FrictionSet> drifted = friction_sets(g);
+  REQUIRE(drifted.size() == base.size());
+  for (std::size_t i = 0; i < base.size(); ++i) {
+    CHECK(drifted[i].fs_pos_N == Approx(1.3 * base[i].fs_pos_N));
+    CHECK(drifted[i].fc_pos_N == Approx(1.3 * base[i].fc_pos_N));
+    CHECK(drifted[i].fs_neg_N == Approx(0.8 * base[i].fs_neg_N));
+    CHECK(drifted[i].fc_neg_N == Approx(0.8 * base[i].fc_neg_N));
+  }
+  // Eqs. (5)/(6) are judged at the drifted friction, and with a ripple at its peak and trough.
+  SimConfig d;
+  d.fo_pos = d.fo_neg = 19.5;
+  d.fu_pos = d.fu_neg = 5.0;
+  const FrictionSet f{15.0, 15.0, 6.0, 6.0};
+  CHECK(eq5_eq6_hold(d, f));
+  d.plant.friction.position_ripple = 0.2;  // f_c 6 N reaches 4.8 N < f_u
+  CHECK_FALSE(eq5_eq6_hold(d, f));
+  d.plant.friction.position_ripple = 0.1;  // 5.4 N and 16.5 N: inside
+  CHECK(eq5_eq6_hold(d, f));
+  d.plant.friction.position_ripple = 0.0;
+  CHECK(eq5_eq6_hold(d, FrictionSet{19.5, 15.0, 6.0, 6.0}));        // f_s = f_o: Eq. (5) holds with equality
+  CHECK_FALSE(eq5_eq6_hold(d, FrictionSet{19.6, 15.0, 6.0, 6.0}));  // drifted past f_o in +x only
+  CHECK_FALSE(eq5_eq6_hold(d, FrictionSet{15.0, 15.0, 6.0, 4.9}));  // drifted below f_u in -x only
+  // The command line: bad levels are refused; a small grid over both dimensions runs.
+  CHECK(sweep({"--drift", "1"}) == 2);
+  CHECK(sweep({"--drift", "0.3/x"}) == 2);
+  CHECK(sweep({"--drift", ""}) == 2);
+  CHECK(sweep({"--ripple", "-0.1"}) == 2);
+  CHECK(sweep({"--ripple", "0.95"}) == 2);
+  CHECK(sweep({"--drift", "0.1,0.3", "--csv", "/tmp/axis_sweep_drift.csv"}) == 2);  // one variant at a time
+  CHECK(sweep({"--drift", "0,0.3/-0.3", "--ripple", "0,0.2", "--compensators", "proposed-sampled", "--steps", "1e-3",
+               "--stribeck", "1e-3", "--friction-spread", "0", "--shipped-delay-ticks", "none", "--json"}) == 0);
+}

@@ -75,6 +75,14 @@ void print_help() {
       "                        random load force, 1 N at 1 Hz) | all; crossed with --plants [default: the base's]\n"
       "                        With either, the output is one table per plant and disturbance set (--json:\n"
       "                        {\"variants\": [{\"plant\", \"disturbances\", \"sweep\": the sweep's object}]})\n"
+      "  --drift LIST          comma-separated friction drift levels, each D (both directions) or D+/D- (per\n"
+      "                        direction), in (-1, 1): every set's f_s and f_c of +x scaled by 1 + D+, of -x by\n"
+      "                        1 + D-, the design values (--fo, --fu, --f-hat) left as they are; one sweep each\n"
+      "  --ripple LIST         comma-separated position ripples R in [0, 0.9]: every friction force scaled by\n"
+      "                        1 + R sin(2 pi x / P), P = --friction-position-period (1 mm); one sweep each.\n"
+      "                        Eqs. (5)/(6) are judged at the drifted friction and at the ripple's peak\n"
+      "                        (f_s (1 + R), f_c (1 - R)); drift, ripple, plants and disturbances are crossed\n"
+      "                        (--json: variants[] also hold drift_pos, drift_neg and ripple)\n"
       "  --fc-min K            f_c's factors also below 1-X, in steps of X/2 down to K, for large Stribeck drops\n"
       "                        (0.6: fs/fc up to 2.6; f_u = 5 N stays <= 0.6 * 10 N) [default: none below 1-X]\n"
       "  --steps LIST          comma-separated steps, m, nonzero [default the 12 above]\n"
@@ -159,11 +167,13 @@ std::string parse_delays(const std::string& flag, const std::string& v, std::vec
 struct Variant {
   std::string label;
   std::function<void(SimConfig&)> apply;
+  std::function<void(GridSpec&)> apply_grid = [](GridSpec&) {};
 };
 
 struct SweepOptions {
   GridSpec grid;
   std::vector<Variant> plants, disturbances;  // empty: the base configuration's own
+  std::vector<Variant> drifts, ripples;       // empty: none
   bool delays_given = false;
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   Options o;
@@ -213,6 +223,36 @@ std::string parse_disturbances(const std::string& v, std::vector<Variant>& out) 
   return out.empty() ? "--disturbances: empty list" : "";
 }
 
+// D (both directions) or D+/D- (per direction): relative drift levels in (-1, 1), e.g. 0.3 or 0.3/-0.3.
+std::string parse_drifts(const std::string& v, std::vector<Variant>& out) {
+  for (const std::string& item : split(v)) {
+    const auto slash = item.find('/');
+    double dp = 0.0, dn = 0.0;
+    const bool ok = slash == std::string::npos
+                        ? parse_double(item, dp) && (dn = dp, true)
+                        : parse_double(item.substr(0, slash), dp) && parse_double(item.substr(slash + 1), dn);
+    if (!ok || !(std::fabs(dp) < 1.0) || !(std::fabs(dn) < 1.0)) {
+      return "--drift: not D or D+/D- with each in (-1, 1): '" + item + "'";
+    }
+    out.push_back({item, [](SimConfig&) {},
+                   [dp, dn](GridSpec& g) {
+                     g.drift_pos = dp;
+                     g.drift_neg = dn;
+                   }});
+  }
+  return out.empty() ? "--drift: empty list" : "";
+}
+
+// R: the relative position ripple of every friction force, in [0, 0.9], over the base's friction-position-period.
+std::string parse_ripples(const std::string& v, std::vector<Variant>& out) {
+  for (const std::string& item : split(v)) {
+    double r = 0.0;
+    if (!parse_double(item, r) || !(r >= 0.0 && r <= 0.9)) return "--ripple: not a number in [0, 0.9]: '" + item + "'";
+    out.push_back({item, [r](SimConfig& c) { c.plant.friction.position_ripple = r; }});
+  }
+  return out.empty() ? "--ripple: empty list" : "";
+}
+
 std::string set_sweep_option(const std::string& name, const std::string& v, SweepOptions& so) {
   GridSpec& g = so.grid;
   if (name == "friction-spread") {
@@ -223,6 +263,10 @@ std::string set_sweep_option(const std::string& name, const std::string& v, Swee
     if (auto err = parse_plants(v, so.plants); !err.empty()) return err;
   } else if (name == "disturbances") {
     if (auto err = parse_disturbances(v, so.disturbances); !err.empty()) return err;
+  } else if (name == "drift") {
+    if (auto err = parse_drifts(v, so.drifts); !err.empty()) return err;
+  } else if (name == "ripple") {
+    if (auto err = parse_ripples(v, so.ripples); !err.empty()) return err;
   } else if (name == "fc-min") {
     if (!parse_double(v, g.fc_min_factor) || g.fc_min_factor < 0.0 || g.fc_min_factor >= 1.0) {
       return "--fc-min must be a number in [0, 1)";
@@ -269,6 +313,8 @@ std::string parse(int argc, char** argv, SweepOptions& so) {
                               "fc-min",
                               "plants",
                               "disturbances",
+                              "drift",
+                              "ripple",
                               "steps",
                               "stribeck",
                               "compensators",
@@ -347,9 +393,9 @@ int plot(const std::string& csv, const std::string& png, const SweepResult& r) {
 }
 
 // One sweep over the grid on the base configuration; prints its table (or returns its JSON in `json`).
-int run_one(const SweepOptions& so, const SimConfig& base, std::string* json) {
+int run_one(const SweepOptions& so, const GridSpec& grid, const SimConfig& base, std::string* json) {
   SweepResult r;
-  r.grid = so.grid;
+  r.grid = grid;
   r.base = base;
   r.threads = so.threads;
   r.friction_sets = friction_sets(r.grid);
@@ -413,32 +459,55 @@ int sweep_main(int argc, char** argv) {
     std::fprintf(stderr, "axis-sim sweep: %s\n", err.c_str());
     return 2;
   }
-  if (so.plants.empty() && so.disturbances.empty()) return run_one(so, so.o.cfg, nullptr);
-  // The plant and disturbance dimensions: one sweep of the grid per pair, each against its own exact references.
-  const std::vector<Variant> plants = so.plants.empty() ? std::vector<Variant>{{"base", [](SimConfig&) {}}} : so.plants;
-  const std::vector<Variant> dists =
-      so.disturbances.empty() ? std::vector<Variant>{{"base", [](SimConfig&) {}}} : so.disturbances;
-  if ((plants.size() > 1 || dists.size() > 1) && (!so.o.csv_dir.empty() || !so.o.plot_dir.empty())) {
-    std::fprintf(stderr, "axis-sim sweep: --csv and --plot take one plant and one disturbance set at a time\n");
+  if (so.plants.empty() && so.disturbances.empty() && so.drifts.empty() && so.ripples.empty()) {
+    return run_one(so, so.grid, so.o.cfg, nullptr);
+  }
+  // The plant, disturbance, drift and ripple dimensions: one sweep of the grid per combination, each against its own
+  // exact references.
+  const auto or_base = [](const std::vector<Variant>& v) {
+    return v.empty() ? std::vector<Variant>{{"base", [](SimConfig&) {}}} : v;
+  };
+  const std::vector<Variant> plants = or_base(so.plants), dists = or_base(so.disturbances);
+  const std::vector<Variant> drifts = so.drifts.empty() ? std::vector<Variant>{{"0", [](SimConfig&) {}}} : so.drifts;
+  const std::vector<Variant> ripples =
+      so.ripples.empty() ? std::vector<Variant>{{"base", [](SimConfig&) {}}} : so.ripples;
+  if ((plants.size() * dists.size() * drifts.size() * ripples.size() > 1) &&
+      (!so.o.csv_dir.empty() || !so.o.plot_dir.empty())) {
+    std::fprintf(stderr,
+                 "axis-sim sweep: --csv and --plot take one plant, disturbance set, drift and ripple at a time\n");
     return 2;
   }
   tools_common::Json variants = tools_common::Json::array();
   for (const auto& p : plants) {
     for (const auto& d : dists) {
-      SimConfig base = so.o.cfg;
-      p.apply(base);
-      d.apply(base);
-      if (auto err = check(base); !err.empty()) {
-        std::fprintf(stderr, "axis-sim sweep: plant %s, disturbances %s: %s\n", p.label.c_str(), d.label.c_str(),
-                     err.c_str());
-        return 2;
+      for (const auto& dr : drifts) {
+        for (const auto& rp : ripples) {
+          SimConfig base = so.o.cfg;
+          GridSpec grid = so.grid;
+          for (const Variant* v : {&p, &d, &dr, &rp}) {
+            v->apply(base);
+            v->apply_grid(grid);
+          }
+          const std::string label =
+              "plant " + p.label + ", disturbances " + d.label + ", drift " + dr.label + ", ripple " + rp.label;
+          if (auto err = check(base); !err.empty()) {
+            std::fprintf(stderr, "axis-sim sweep: %s: %s\n", label.c_str(), err.c_str());
+            return 2;
+          }
+          if (!so.o.json) std::printf("== %s\n", label.c_str());
+          std::string json;
+          if (const int rc = run_one(so, grid, base, so.o.json ? &json : nullptr); rc != 0) return rc;
+          if (so.o.json) {
+            variants.push_back({{"plant", p.label},
+                                {"disturbances", d.label},
+                                {"drift_pos", grid.drift_pos},
+                                {"drift_neg", grid.drift_neg},
+                                {"ripple", base.plant.friction.position_ripple},
+                                {"sweep", tools_common::Json::parse(json)}});
+          }
+          if (!so.o.json) std::printf("\n");
+        }
       }
-      if (!so.o.json) std::printf("== plant %s, disturbances %s\n", p.label.c_str(), d.label.c_str());
-      std::string json;
-      if (const int rc = run_one(so, base, so.o.json ? &json : nullptr); rc != 0) return rc;
-      if (so.o.json)
-        variants.push_back({{"plant", p.label}, {"disturbances", d.label}, {"sweep", tools_common::Json::parse(json)}});
-      if (!so.o.json) std::printf("\n");
     }
   }
   if (so.o.json) std::printf("%s\n", tools_common::json_text(tools_common::Json{{"variants", variants}}, 1).c_str());

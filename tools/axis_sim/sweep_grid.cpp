@@ -1,6 +1,7 @@
 #include "sweep_grid.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace axis_sim {
 
@@ -53,11 +54,20 @@ std::vector<FrictionSet> friction_sets(const GridSpec& g) {
       out.insert(out.end(), variants.begin(), variants.end());
     }
   }
+  for (auto& f : out) {  // the drift's level, per direction
+    f.fs_pos_N *= 1.0 + g.drift_pos;
+    f.fc_pos_N *= 1.0 + g.drift_pos;
+    f.fs_neg_N *= 1.0 + g.drift_neg;
+    f.fc_neg_N *= 1.0 + g.drift_neg;
+  }
   return out;
 }
 
 bool eq5_eq6_hold(const SimConfig& d, const FrictionSet& f) {
-  return d.fo_pos >= f.fs_pos_N && d.fo_neg >= f.fs_neg_N && d.fu_pos <= f.fc_pos_N && d.fu_neg <= f.fc_neg_N;
+  const double r = std::fabs(d.plant.friction.position_ripple);
+  const double up = 1.0 + r, down = 1.0 - r;
+  return d.fo_pos >= f.fs_pos_N * up && d.fo_neg >= f.fs_neg_N * up && d.fu_pos <= f.fc_pos_N * down &&
+         d.fu_neg <= f.fc_neg_N * down;
 }
 
 std::vector<int> compensator_delays(const GridSpec& g, const std::string& compensator) {

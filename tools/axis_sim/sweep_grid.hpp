@@ -34,6 +34,11 @@ struct GridSpec {
   // The shipped compensator also runs at these delays (those already in drive_delays are skipped). Empty here;
   // `axis-sim sweep` defaults to {1}, the CAN path's delay.
   std::vector<int> shipped_delays;
+  // Friction drift (9/10): the level a slow drift of the real friction has reached, per direction. Every set's f_s
+  // and f_c of +x are scaled by (1 + drift_pos), those of -x by (1 + drift_neg), after the grid's levels and
+  // asymmetries; the design values stay as they are.
+  double drift_pos = 0.0;
+  double drift_neg = 0.0;
 };
 
 // +-{0.1, 0.3, 1, 3, 10, 20} mm.
@@ -50,7 +55,9 @@ inline constexpr double kAsymmetries[] = {1.0, 0.9, 1.1};
 std::vector<FrictionSet> friction_sets(const GridSpec& g);
 
 // Eq. (5) f_o >= f_s and Eq. (6) f_u <= f_c, per direction, for the design values of cfg against the real plant f
-// (with symmetric f_o, f_u: f_o >= max(fs+, fs-) and f_u <= min(fc+, fc-)).
+// (with symmetric f_o, f_u: f_o >= max(fs+, fs-) and f_u <= min(fc+, fc-)). With a position ripple r on the plant
+// (cfg.plant.friction.position_ripple) the friction reaches f_s (1 + r) and f_c (1 - r) somewhere on the travel:
+// the conditions hold only if they hold there.
 bool eq5_eq6_hold(const SimConfig& design, const FrictionSet& f);
 
 struct SweepCase {
