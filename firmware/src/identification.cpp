@@ -100,6 +100,7 @@ const char* to_string(IdentAbort a) noexcept {
     case IdentAbort::fit_failed: return "fit_failed";
     case IdentAbort::axis_fault: return "axis_fault";
     case IdentAbort::drive_not_enabled: return "drive_not_enabled";
+    case IdentAbort::probe_unsupported: return "probe_unsupported";
   }
   return "unknown";
 }
@@ -134,6 +135,10 @@ bool Identifier::start(const IdentificationConfig& cfg, const AxisParams& axis) 
   breakaway_steps_ = 2 * cfg.breakaway_repeats;
   measured_end_ = breakaway_steps_ + 1 + 2 * cfg.speed_count * cfg.repeats;
   resonance_on_ = cfg.resonance_tone_N > 0.0F;
+  if (resonance_on_ && !kResonanceProbeInTick) {
+    r_.reason = IdentAbort::probe_unsupported;
+    return false;
+  }
   if (resonance_on_ && !probe_.configure(cfg.resonance_tone_N, cfg.resonance_base_hz, cfg.resonance_min_hz,
                                          cfg.resonance_max_hz, axis.control_rate_hz)) {
     return false;  // invalid_config

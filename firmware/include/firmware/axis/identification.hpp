@@ -133,7 +133,18 @@ enum class IdentAbort : std::uint8_t {
   fit_failed = 11,         // the fit gave no usable line (non-positive fc)
   axis_fault = 12,         // start refused: the axis is faulted (or, while running, the drive faulted)
   drive_not_enabled = 13,  // the drive's power stage is not on (enable the axis first), or it went off
+  probe_unsupported = 14,  // start refused: the resonance probe asked for on a core without a double-precision FPU
 };
+
+// The resonance probe fits each period in the tick that ends it (five 32 x 6 QR solves in double,
+// resonance_probe.hpp). That is bounded on a host and not timed on a core whose double precision is emulated (the
+// Cortex-M4F): there a start with resonance_tone_N > 0 is refused (probe_unsupported) rather than risking an overrun
+// of the 1 ms tick, until the fit is spread over ticks or moved out of the tick.
+#if defined(__arm__) && !(defined(__ARM_FP) && (__ARM_FP & 0x8))
+inline constexpr bool kResonanceProbeInTick = false;
+#else
+inline constexpr bool kResonanceProbeInTick = true;
+#endif
 
 const char* to_string(IdentStatus s) noexcept;
 const char* to_string(IdentPhase p) noexcept;
