@@ -36,6 +36,7 @@ TEST_CASE("shipped: the firmware's shipped set equals axis-sim's defaults, for e
     CHECK(a.compensator.breakaway_margin_N == s.compensator.breakaway_margin_N);
     CHECK(a.compensator.breakaway_backoff_N == s.compensator.breakaway_backoff_N);
     CHECK(a.compensator.breakaway_pulsed == s.compensator.breakaway_pulsed);
+    CHECK(a.compensator.breakaway_ceiling_ratio == s.compensator.breakaway_ceiling_ratio);
     CHECK(a.velocity_source == s.velocity_source);
     CHECK(a.velocity.window_ticks == s.velocity.window_ticks);
     CHECK(a.velocity.zero_band_counts == s.velocity.zero_band_counts);

@@ -70,7 +70,8 @@ bool fits_number_type(const AxisParams& p) noexcept {
     const auto& c = p.compensator;
     float largest_force = p.torque_limit;
     for (float f : {c.conventional_f_pos, c.conventional_f_neg, c.fo_pos, c.fo_neg, c.fu_pos, c.fu_neg, p.u_zero_band,
-                    c.breakaway_margin_N, c.breakaway_backoff_N}) {
+                    c.breakaway_margin_N, c.breakaway_backoff_N, c.breakaway_ceiling_ratio * c.fo_pos,
+                    c.breakaway_ceiling_ratio * c.fo_neg}) {
       if (f > largest_force) largest_force = f;
     }
     return kp < 127.0F && kd < 127.0F && largest_force < 32000.0F;

@@ -77,7 +77,8 @@ ParamError validate(const AxisParams& p) noexcept {
     return ParamError::velocity_zero_band;
   }
   if (!in_range(c.breakaway_ramp_Nps, 0.0F, 1e9F) || !in_range(c.breakaway_ramp_delayed_Nps, 0.0F, 1e9F) ||
-      !in_range(c.breakaway_margin_N, 0.0F, 1e6F) || !in_range(c.breakaway_backoff_N, 0.0F, 1e6F)) {
+      !in_range(c.breakaway_margin_N, 0.0F, 1e6F) || !in_range(c.breakaway_backoff_N, 0.0F, 1e6F) ||
+      !in_range(c.breakaway_ceiling_ratio, 1.0F, 10.0F)) {
     return ParamError::breakaway_ramp;
   }
   if (!in_range(p.u_zero_band, 0.0F, 1e6F)) return ParamError::u_zero_band;

@@ -86,3 +86,43 @@ TEST_CASE("proposed-sampled learns the break-away and uses it", "[compensator][s
   CHECK(c.learned(+1) == 0.0F);
   CHECK(c(in(u2, 0)) == 5.0F);
 }
+
+TEST_CASE("proposed-sampled with a ceiling: a stuck ramp rises past f_o and the learned break-away keeps Eq. (5)",
+          "[compensator][sampled][drift]") {
+  // The friction drifted above f_o+ = 19.5 N: the ramp may rise to the ceiling, 1.5 f_o+ = 29.25 N.
+  SampledProposedConfig<float> cfg{2.0F, 0.5F, 0.5F, false};
+  cfg.ceiling_pos = 1.5F * 19.5F;
+  cfg.ceiling_neg = 1.5F * 19.0F;
+  SampledProposedCompensator<float> c(kLaw, cfg);
+  const float u = 0.2F;
+  float uf = 0.0F;
+  for (int k = 0; k < 8; ++k) uf = c(in(u, 0));  // 5, 7, ..., 19
+  CHECK(uf == 19.0F);
+  CHECK(c(in(u, 0)) == 21.0F);  // past f_o = 19.5 N: no cap at f_o any more
+  CHECK(c(in(u, 0)) == 23.0F);  // the command u + 23 breaks the axis away
+  const float moving_oc = c(in(u, +1));
+  CHECK(c.learned(+1) == Approx(u + 21.0F));
+  // The level below (21 N) held the axis: the friction is above f_o, so the moving over-compensation is the learned
+  // break-away plus the margin, above f_o (Eq. 5 with the learned f_s), not min(f_o, ...).
+  CHECK(moving_oc == Approx(u + 21.0F + 0.5F));
+  // The next stop's ramp may start above f_o: backoff below the learned value.
+  CHECK(c(in(u, 0)) == Approx(u + 21.0F - 0.5F - u));
+  // Never above the ceiling, however long the axis stays stuck.
+  SampledProposedCompensator<float> stuck(kLaw, cfg);
+  for (int k = 0; k < 100; ++k) CHECK(stuck(in(-1.0F, 0)) >= -1.5F * 19.0F);
+  CHECK(stuck(in(-1.0F, 0)) == Approx(-1.5F * 19.0F));
+}
+
+TEST_CASE("proposed-sampled with a ceiling behaves as without one while its ramp stays below f_o",
+          "[compensator][sampled][drift]") {
+  SampledProposedConfig<float> with{2.0F, 0.5F, 0.5F, true};
+  with.ceiling_pos = with.ceiling_neg = 40.0F;
+  SampledProposedCompensator<float> a(kLaw, with), b(kLaw, {2.0F, 0.5F, 0.5F, true});
+  // A stop that breaks away below f_o, a learned value, moving, a stop with a large u (the learned total above f_o
+  // although no level was: no evidence of friction above f_o, so the next ramp still starts at most at f_o):
+  // identical commands.
+  const float us[] = {0.2F, 0.2F, 0.2F, 0.2F, 0.2F, 0.2F, 0.2F, 0.2F, 3.0F, -0.5F, 15.0F, 15.0F, 15.0F, 15.0F};
+  const int vs[] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1};
+  for (int k = 0; k < 14; ++k) CHECK(a(in(us[k], vs[k])) == b(in(us[k], vs[k])));
+  CHECK(a.learned(+1) == b.learned(+1));
+}

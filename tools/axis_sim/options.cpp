@@ -196,6 +196,9 @@ const std::vector<Param>& table() {
               &SimConfig::breakaway_pulsed),
       num("breakaway-backoff", "N", "proposed-sampled: a new ramp starts this far below the learned break-away",
           {&SimConfig::breakaway_backoff_N}),
+      num("breakaway-ceiling", "1",
+          "proposed-sampled: while stuck the ramp may rise past fo up to this multiple of fo (1: capped at fo)",
+          {&SimConfig::breakaway_ceiling_ratio}),
       // Scenario.
       num("step", "m", "reference step from rest at 0", {&SimConfig::step_m}),
       num("duration", "s", "simulated time per case", {&SimConfig::duration_s}),

@@ -108,6 +108,7 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   k.breakaway_ramp_delayed_Nps = static_cast<float>(c.breakaway_ramp_delayed_Nps);
   k.breakaway_margin_N = static_cast<float>(c.breakaway_margin_N);
   k.breakaway_backoff_N = static_cast<float>(c.breakaway_backoff_N);
+  k.breakaway_ceiling_ratio = static_cast<float>(c.breakaway_ceiling_ratio);
   k.breakaway_pulsed = c.breakaway_pulsed != 0;
   a.target_band_counts = c.target_band_counts;
   k.conventional_f_pos = static_cast<float>(c.f_hat_pos);

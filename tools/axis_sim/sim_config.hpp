@@ -57,6 +57,7 @@ struct SimConfig {
   double breakaway_ramp_delayed_Nps = kFirmwareDefaults.breakaway_ramp_delayed_Nps;  // at a delay >= 1 instead
   double breakaway_margin_N = kFirmwareDefaults.breakaway_margin_N;
   double breakaway_backoff_N = kFirmwareDefaults.breakaway_backoff_N;
+  double breakaway_ceiling_ratio = kFirmwareDefaults.breakaway_ceiling_ratio;
   int breakaway_pulsed = kFirmwareDefaults.breakaway_pulsed ? 1 : 0;
   // Scenario: a step from rest at 0.
   double step_m = 1e-3;

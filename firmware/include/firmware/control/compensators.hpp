@@ -101,6 +101,11 @@ struct CompensatorParams {
   // CAN), where proposed-sampled also holds off over the delay (SampledProposedCompensator, refinement 3). 0 means
   // plain Eq. 4 at d >= 1.
   T breakaway_ramp_delayed_Nps = T(1200);
+  // The on-line break-away (9/10): while stuck, the ramp may rise past f_o up to this multiple of f_o (1: capped at
+  // f_o, as before). The friction has then drifted above f_o (Eq. 5 no longer holds for the configured value); the
+  // level that breaks the axis away is learned as before and, above f_o, sets the moving over-compensation to it
+  // plus the margin: Eq. (5) is kept with the learned f_s in place of the configured f_o, up to the ceiling.
+  T breakaway_ceiling_ratio = T(1.5);
 };
 
 // Eq. (4) refined for a sampled, quantised loop ("proposed-sampled"). Refinements that keep Table 1's signs:
@@ -132,6 +137,8 @@ struct SampledProposedConfig {
   T margin{};           // learned break-away + margin caps the moving over-compensation
   T backoff{};          // a new ramp starts this far below the learned break-away
   bool pulsed = false;  // ramp levels only every other tick, f_u in between (impulsive break-away)
+  T ceiling_pos{};      // the ramp's top while stuck, per direction, when above f_o (0 or below f_o: f_o)
+  T ceiling_neg{};
 };
 
 template <typename N>
@@ -149,6 +156,8 @@ class SampledProposedCompensator {
     fu_[kNeg] = law.fu_neg;
     fo_[kPos] = law.fo_pos;
     fo_[kNeg] = law.fo_neg;
+    top_[kPos] = cfg.ceiling_pos > law.fo_pos ? cfg.ceiling_pos : law.fo_pos;
+    top_[kNeg] = cfg.ceiling_neg > law.fo_neg ? cfg.ceiling_neg : law.fo_neg;
     fu_command_[kPos] = law.fu_pos;   // Eq. (4) row 2
     fu_command_[kNeg] = -law.fu_neg;  // Eq. (4) row 4
     reset();
@@ -224,7 +233,10 @@ class SampledProposedCompensator {
       ramp_sign_ = in.u_sign;
       ramp_ = learned_[d] > T{} ? learned_[d] - cfg_.backoff - (in.u_sign > 0 ? in.u : -in.u) : fu_[d];
       if (ramp_ < fu_[d]) ramp_ = fu_[d];
-      if (ramp_ > fo_[d]) ramp_ = fo_[d];
+      // A new stop starts at most at f_o unless the last break-away of this direction needed more (refinement 4):
+      // a learned total that includes a large u is no evidence of friction above f_o.
+      const T start_cap = drifted_[d] ? top_[d] : fo_[d];
+      if (ramp_ > start_cap) ramp_ = start_cap;
       risen_ = false;
       release_next_ = cfg_.pulsed;
     } else if (release_next_) {
@@ -232,9 +244,10 @@ class SampledProposedCompensator {
       return fu_command_[d];
     } else {
       release_next_ = cfg_.pulsed;
-      // ramp_ <= f_o here (it was capped when set, in this direction) and the step is > 0: the capped sum never
-      // goes below ramp_, so only the cap is checked (add_capped, fixed.hpp).
-      ramp_ = add_capped(ramp_, cfg_.ramp_per_tick, fo_[d]);
+      // ramp_ <= top here (it was capped when set, in this direction) and the step is > 0: the capped sum never
+      // goes below ramp_, so only the cap is checked (add_capped, fixed.hpp). The top is f_o, or the ceiling above
+      // it (refinement 4).
+      ramp_ = add_capped(ramp_, cfg_.ramp_per_tick, top_[d]);
       risen_ = true;
     }
     last_u_ = in.u;
@@ -256,17 +269,24 @@ class SampledProposedCompensator {
   constexpr void learn_break_away(int direction) noexcept {
     const bool pos = direction > 0;
     const T last_command = last_u_ + (pos ? ramp_ : -ramp_);
-    learn(direction, (pos ? last_command : -last_command) - cfg_.ramp_per_tick);
+    // The level below the breaking one held the axis with u + level: above f_o, the friction is above f_o.
+    learn(direction, (pos ? last_command : -last_command) - cfg_.ramp_per_tick,
+          ramp_ - cfg_.ramp_per_tick > fo_[side(direction)]);
   }
 
   // Sets a direction's learned break-away and what follows from it (rare: once per stop, and on reset).
-  constexpr void learn(int direction, T known) noexcept {
+  // above_fo: the axis stayed stuck at a level above f_o (only with a ceiling), so the friction has drifted past
+  // f_o; Eq. (5) is then kept with the learned value in place of f_o, up to the ceiling.
+  constexpr void learn(int direction, T known, bool above_fo = false) noexcept {
     const bool pos = direction > 0;
     const auto d = side(direction);
     learned_[d] = known;
+    drifted_[d] = above_fo && known > T{};
     T oc = pos ? fo_[d] : -fo_[d];  // Eq. (4) rows 1 and 5
     if (known > T{}) {              // Table 1 OC while moving: capped at the learned break-away plus the margin
-      const T cap = known + cfg_.margin;
+      T cap = known + cfg_.margin;
+      if (above_fo) oc = pos ? top_[d] : -top_[d];
+      if (cap > top_[d]) cap = top_[d];
       if (pos && oc > cap) oc = cap;
       if (!pos && oc < -cap) oc = -cap;
     }
@@ -278,10 +298,12 @@ class SampledProposedCompensator {
   // Per direction, kept in the form the tick reads them (no negation or cap on the tick).
   T fu_[3] = {};          // f_u, a magnitude
   T fo_[3] = {};          // f_o, a magnitude
+  T top_[3] = {};         // the stuck ramp's top: f_o, or the ceiling above it
   T fu_command_[3] = {};  // the signed UC command, +f_u+ or -f_u- (Eq. 4 rows 2 and 4; the pulses' off level)
   T oc_moving_[3] = {};   // the signed OC command while moving: +-f_o, capped at learned + margin once learned
   T learned_[3] = {};     // the break-away force (a magnitude), 0 while unknown
-  T ramp_{};              // the ramp's level, a magnitude, <= f_o of its direction
+  bool drifted_[3] = {};  // the last learned break-away needed a level above f_o (refinement 4)
+  T ramp_{};              // the ramp's level, a magnitude, <= top_ of its direction
   T last_u_{};            // u on the last level's tick (not on the pulses' off ticks)
   int ramp_sign_ = 0;
   bool release_next_ = false;  // the next stuck tick is a pulse's off tick
@@ -314,7 +336,8 @@ class Compensator {
         proposed_,
         SampledProposedConfig<T>{
             N::value((d > 0 ? p.breakaway_ramp_delayed_Nps : p.breakaway_ramp_Nps) / control_rate_hz),
-            N::value(p.breakaway_margin_N), N::value(p.breakaway_backoff_N), p.breakaway_pulsed},
+            N::value(p.breakaway_margin_N), N::value(p.breakaway_backoff_N), p.breakaway_pulsed,
+            N::value(p.breakaway_ceiling_ratio * p.fo_pos), N::value(p.breakaway_ceiling_ratio * p.fo_neg)},
         d);
     // Without a ramp proposed-sampled is plain Eq. (4) (SampledProposedCompensator::operator()): run it as that, so
     // that the tick's fast path below needs no second test.
