@@ -158,6 +158,8 @@ class SampledProposedCompensator {
     fo_[kNeg] = law.fo_neg;
     top_[kPos] = cfg.ceiling_pos > law.fo_pos ? cfg.ceiling_pos : law.fo_pos;
     top_[kNeg] = cfg.ceiling_neg > law.fo_neg ? cfg.ceiling_neg : law.fo_neg;
+    fo_step_[kPos] = law.fo_pos + cfg.ramp_per_tick;
+    fo_step_[kNeg] = law.fo_neg + cfg.ramp_per_tick;
     fu_command_[kPos] = law.fu_pos;   // Eq. (4) row 2
     fu_command_[kNeg] = -law.fu_neg;  // Eq. (4) row 4
     reset();
@@ -235,8 +237,7 @@ class SampledProposedCompensator {
       if (ramp_ < fu_[d]) ramp_ = fu_[d];
       // A new stop starts at most at f_o unless the last break-away of this direction needed more (refinement 4):
       // a learned total that includes a large u is no evidence of friction above f_o.
-      const T start_cap = drifted_[d] ? top_[d] : fo_[d];
-      if (ramp_ > start_cap) ramp_ = start_cap;
+      if (ramp_ > start_cap_[d]) ramp_ = start_cap_[d];
       risen_ = false;
       release_next_ = cfg_.pulsed;
     } else if (release_next_) {
@@ -270,27 +271,27 @@ class SampledProposedCompensator {
     const bool pos = direction > 0;
     const T last_command = last_u_ + (pos ? ramp_ : -ramp_);
     // The level below the breaking one held the axis with u + level: above f_o, the friction is above f_o.
-    learn(direction, (pos ? last_command : -last_command) - cfg_.ramp_per_tick,
-          ramp_ - cfg_.ramp_per_tick > fo_[side(direction)]);
+    learn(direction, (pos ? last_command : -last_command) - cfg_.ramp_per_tick, ramp_ > fo_step_[side(direction)]);
   }
 
   // Sets a direction's learned break-away and what follows from it (rare: once per stop, and on reset).
   // above_fo: the axis stayed stuck at a level above f_o (only with a ceiling), so the friction has drifted past
-  // f_o; Eq. (5) is then kept with the learned value in place of f_o, up to the ceiling.
+  // f_o; Eq. (5) is then kept with the learned value in place of f_o, up to the ceiling, and the next stop's ramp
+  // may start above f_o.
   constexpr void learn(int direction, T known, bool above_fo = false) noexcept {
     const bool pos = direction > 0;
     const auto d = side(direction);
     learned_[d] = known;
-    drifted_[d] = above_fo && known > T{};
-    T oc = pos ? fo_[d] : -fo_[d];  // Eq. (4) rows 1 and 5
-    if (known > T{}) {              // Table 1 OC while moving: capped at the learned break-away plus the margin
-      T cap = known + cfg_.margin;
-      if (above_fo) oc = pos ? top_[d] : -top_[d];
-      if (cap > top_[d]) cap = top_[d];
-      if (pos && oc > cap) oc = cap;
-      if (!pos && oc < -cap) oc = -cap;
+    const T hi = above_fo ? top_[d] : fo_[d];
+    start_cap_[d] = hi;
+    // Eq. (4) rows 1 and 5, hi; once learned, Table 1 OC while moving is capped at the learned break-away plus the
+    // margin.
+    T oc = hi;
+    if (known > T{}) {
+      const T cap = known + cfg_.margin;
+      if (oc > cap) oc = cap;
     }
-    oc_moving_[d] = oc;
+    oc_moving_[d] = pos ? oc : -oc;
   }
 
   ProposedCompensator<T> law_{};
@@ -299,10 +300,11 @@ class SampledProposedCompensator {
   T fu_[3] = {};          // f_u, a magnitude
   T fo_[3] = {};          // f_o, a magnitude
   T top_[3] = {};         // the stuck ramp's top: f_o, or the ceiling above it
+  T fo_step_[3] = {};     // f_o + one ramp step: a level above it had a level above f_o below it
   T fu_command_[3] = {};  // the signed UC command, +f_u+ or -f_u- (Eq. 4 rows 2 and 4; the pulses' off level)
   T oc_moving_[3] = {};   // the signed OC command while moving: +-f_o, capped at learned + margin once learned
   T learned_[3] = {};     // the break-away force (a magnitude), 0 while unknown
-  bool drifted_[3] = {};  // the last learned break-away needed a level above f_o (refinement 4)
+  T start_cap_[3] = {};    // a new stop's ramp starts at most here: f_o, or the ceiling once learned above f_o
   T ramp_{};              // the ramp's level, a magnitude, <= top_ of its direction
   T last_u_{};            // u on the last level's tick (not on the pulses' off ticks)
   int ramp_sign_ = 0;
