@@ -304,7 +304,7 @@ class SampledProposedCompensator {
   T fu_command_[3] = {};  // the signed UC command, +f_u+ or -f_u- (Eq. 4 rows 2 and 4; the pulses' off level)
   T oc_moving_[3] = {};   // the signed OC command while moving: +-f_o, capped at learned + margin once learned
   T learned_[3] = {};     // the break-away force (a magnitude), 0 while unknown
-  T start_cap_[3] = {};    // a new stop's ramp starts at most here: f_o, or the ceiling once learned above f_o
+  T start_cap_[3] = {};   // a new stop's ramp starts at most here: f_o, or the ceiling once learned above f_o
   T ramp_{};              // the ramp's level, a magnitude, <= top_ of its direction
   T last_u_{};            // u on the last level's tick (not on the pulses' off ticks)
   int ramp_sign_ = 0;
