@@ -141,12 +141,16 @@ class Axisd:
             if self.proc.poll() is not None:
                 fail(f"axisd (node {self.node}) exited with {self.proc.returncode}")
             b.send(msg(self.node, GET_PARAM, [PARAM["protocol_version"]]))
-            m = b.recv(timeout=0.3)
-            while m is not None:
+            # Each attempt is bounded in time, not by a quiet bus: a node that streams STATUS (--status-rate) keeps
+            # the bus busy, and a request sent before the node opened its socket is lost and must be sent again.
+            attempt_end = min(time.monotonic() + 0.3, end)
+            while (left := attempt_end - time.monotonic()) > 0:
+                m = b.recv(timeout=left)
+                if m is None:
+                    break
                 d = decode(m)
                 if d and d[0] == self.node and d[1] == "param" and d[2]["id"] == PARAM["protocol_version"]:
                     return
-                m = b.recv(timeout=0.05)
         fail(f"axisd node {self.node} did not answer within {timeout_s} s")
 
     def stop(self):
