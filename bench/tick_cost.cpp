@@ -83,14 +83,16 @@ int main(int argc, char** argv) {
   bool fixed = false;
   bool law_only = false;
   int delay = 0;
+  int coulomb = -1;  // -1: the firmware's default
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--help")) {
       std::printf(
           "usage: tick-cost [--ticks N] [--compensator none|conventional|kubo|proposed|proposed-sampled]\n"
-          "                 [--numeric float|fixed] [--law-only] [--delay D]\n"
+          "                 [--numeric float|fixed] [--law-only] [--delay D] [--coulomb-online 0|1]\n"
           "--law-only: PD plus compensator alone (law_step), without feedback, estimator and drive calls.\n"
           "--delay D: the loop's transport delay in ticks (default 0), as configured for the compensator (at D >= 1\n"
           "           proposed-sampled holds off over the delay and ramps at breakaway_ramp_delayed_Nps).\n"
+          "--coulomb-online: the on-line Coulomb bound of proposed / proposed-sampled (default 1, the firmware's).\n"
           "Runs the firmware tick N times (default 100000) against a replayed encoder trace and prints ns/tick.\n"
           "Under callgrind (see tools/bench) it gives instructions per tick.\n");
       return 0;
@@ -100,8 +102,10 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[a], "--numeric") && a + 1 < argc) fixed = !std::strcmp(argv[++a], "fixed");
     if (!std::strcmp(argv[a], "--law-only")) law_only = true;
     if (!std::strcmp(argv[a], "--delay") && a + 1 < argc) delay = std::atoi(argv[++a]);
+    if (!std::strcmp(argv[a], "--coulomb-online") && a + 1 < argc) coulomb = std::atoi(argv[++a]);
   }
   firmware::axis::AxisParams p;
+  if (coulomb >= 0) p.compensator.coulomb_online = coulomb != 0;
   using firmware::control::CompensatorKind;
   p.compensator.kind = !std::strcmp(kind, "none")               ? CompensatorKind::none
                        : !std::strcmp(kind, "conventional")     ? CompensatorKind::conventional

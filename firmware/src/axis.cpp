@@ -104,6 +104,10 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   out.cpw_to_mps = p.metres_per_count * p.control_rate_hz / window;
   out.compensator.configure(p.compensator, p.control_rate_hz, 1.0F / out.cpw_to_mps, p.stability.delay_ticks);
   out.delayed = out.compensator.delayed();
+  // The momentum balance of the on-line Coulomb estimate in command units (Kt = 1: N), with the backend's real delay.
+  const float mpc_over_kt = p.metres_per_count / p.plant.Kt;
+  out.coulomb.configure(p.plant.B_Nspm * mpc_over_kt * p.control_rate_hz,
+                        0.5F * p.plant.J_kg * mpc_over_kt * p.control_rate_hz * p.control_rate_hz, backend_delay);
   // The fault times in whole ticks, never shorter than asked.
   const auto ticks_of = [&p](std::int32_t ms) {
     return static_cast<std::int32_t>(std::ceil(static_cast<float>(ms) * p.control_rate_hz / 1000.0F));
@@ -122,6 +126,8 @@ void BasicAxis<N>::apply(const Prepared& c) noexcept {
   law_ = c.law;
   cpw_to_mps_ = c.cpw_to_mps;
   compensator_ = c.compensator;  // configured and reset by prepare(): no state of the old law carries over
+  coulomb_ = c.coulomb;
+  coulomb_online_ = c.compensator.coulomb_online();
   delayed_ = c.delayed;
   fault_ticks_ = c.faults;
   following_error_ = {};
@@ -144,6 +150,7 @@ bool BasicAxis<N>::enable() noexcept {
   if (state_ == AxisState::enabled || state_ == AxisState::enabling) return true;
   hold_on_next_tick_ = true;
   compensator_.reset();
+  coulomb_.reset();  // the loop was open: no slide continues across it
   following_error_ = {};
   stall_ = {};
   drive_.enable();
@@ -220,6 +227,7 @@ template <typename N>
 void BasicAxis<N>::enter_fault(Fault f) noexcept {
   state_ = AxisState::fault;
   fault_ = f;
+  coulomb_.reset();
   drive_.command_torque(0.0F);
   drive_.disable();  // power stage off; a drive-side fault has already taken the master's configured reaction
 }
@@ -358,6 +366,9 @@ void BasicAxis<N>::tick() noexcept {
       return;
     }
     drive_.command_torque(telemetry_.law.u_c);
+    // After the command: the on-line Coulomb bound (9/10) acts from the next tick on.
+    if (coulomb_online_) [[unlikely]]
+      coulomb_step(telemetry_.position_counts, out.u_c);
   };
   const auto e = static_cast<std::int32_t>(e64);
   if (delayed_) [[unlikely]] {
@@ -365,6 +376,13 @@ void BasicAxis<N>::tick() noexcept {
   } else {
     command(control_law(law_, compensator_, e, velocity, v_sign));
   }
+}
+
+template <typename N>
+void BasicAxis<N>::coulomb_step(std::int32_t position_counts, V command) noexcept {
+  const control::CoulombEstimate est = coulomb_.update(position_counts, command);
+  if (est.direction != 0) [[unlikely]]
+    compensator_.bound_fu(est);
 }
 
 // The two instantiations: the firmware image uses DefaultNumeric (build option AXIS_NUMERIC), axis-sim either.

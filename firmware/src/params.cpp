@@ -45,6 +45,7 @@ const char* to_string(ParamError e) noexcept {
       return "following error: the limit must be in [0, 1e9] counts, its time in [0, 60000] ms";
     case ParamError::stall_time: return "stall time must be in [0, 60000] ms";
     case ParamError::encoder_glitch_limit: return "max_counts_per_tick must be in [0, 1e9] counts";
+    case ParamError::coulomb_estimate: return "coulomb_margin_N and coulomb_rise_N must be in [0, 1e6] N";
   }
   return "unknown error";
 }
@@ -80,6 +81,9 @@ ParamError validate(const AxisParams& p) noexcept {
       !in_range(c.breakaway_margin_N, 0.0F, 1e6F) || !in_range(c.breakaway_backoff_N, 0.0F, 1e6F) ||
       !in_range(c.breakaway_ceiling_ratio, 1.0F, 10.0F)) {
     return ParamError::breakaway_ramp;
+  }
+  if (!in_range(c.coulomb_margin_N, 0.0F, 1e6F) || !in_range(c.coulomb_rise_N, 0.0F, 1e6F)) {
+    return ParamError::coulomb_estimate;
   }
   if (!in_range(p.u_zero_band, 0.0F, 1e6F)) return ParamError::u_zero_band;
   if (p.target_band_counts < 0 || p.target_band_counts > 1000000) return ParamError::target_band;

@@ -199,6 +199,14 @@ const std::vector<Param>& table() {
       num("breakaway-ceiling", "1",
           "proposed-sampled: while stuck the ramp may rise past fo up to this multiple of fo (1: capped at fo)",
           {&SimConfig::breakaway_ceiling_ratio}),
+      integer("coulomb-online", "0|1",
+              "proposed, proposed-sampled: 1 bounds f_u by the sliding friction measured over every rest-to-rest "
+              "slide (Eq. 6 on-line)",
+              &SimConfig::coulomb_online),
+      num("coulomb-margin", "N", "the on-line bound: f_u <= measured friction - its quantisation - this",
+          {&SimConfig::coulomb_margin_N}),
+      num("coulomb-rise", "N", "the on-line bound: f_u rises by at most this per slide (it falls at once)",
+          {&SimConfig::coulomb_rise_N}),
       // Scenario.
       num("step", "m", "reference step from rest at 0", {&SimConfig::step_m}),
       num("duration", "s", "simulated time per case", {&SimConfig::duration_s}),

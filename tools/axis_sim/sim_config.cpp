@@ -110,6 +110,9 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   k.breakaway_backoff_N = static_cast<float>(c.breakaway_backoff_N);
   k.breakaway_ceiling_ratio = static_cast<float>(c.breakaway_ceiling_ratio);
   k.breakaway_pulsed = c.breakaway_pulsed != 0;
+  k.coulomb_online = c.coulomb_online != 0;
+  k.coulomb_margin_N = static_cast<float>(c.coulomb_margin_N);
+  k.coulomb_rise_N = static_cast<float>(c.coulomb_rise_N);
   a.target_band_counts = c.target_band_counts;
   k.conventional_f_pos = static_cast<float>(c.f_hat_pos);
   k.conventional_f_neg = static_cast<float>(c.f_hat_neg);

@@ -59,6 +59,10 @@ struct SimConfig {
   double breakaway_backoff_N = kFirmwareDefaults.breakaway_backoff_N;
   double breakaway_ceiling_ratio = kFirmwareDefaults.breakaway_ceiling_ratio;
   int breakaway_pulsed = kFirmwareDefaults.breakaway_pulsed ? 1 : 0;
+  // The on-line Coulomb bound of proposed and proposed-sampled (9/10).
+  int coulomb_online = kFirmwareDefaults.coulomb_online ? 1 : 0;
+  double coulomb_margin_N = kFirmwareDefaults.coulomb_margin_N;
+  double coulomb_rise_N = kFirmwareDefaults.coulomb_rise_N;
   // Scenario: a step from rest at 0.
   double step_m = 1e-3;
   double duration_s = 2.0;

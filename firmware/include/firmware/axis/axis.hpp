@@ -8,6 +8,7 @@
 #include "firmware/axis/control_law.hpp"
 #include "firmware/axis/identification.hpp"
 #include "firmware/axis/params.hpp"
+#include "firmware/control/coulomb_estimator.hpp"
 #include "firmware/control/numeric.hpp"
 #include "firmware/control/velocity_estimator.hpp"
 #include "hal/drive.hpp"
@@ -85,7 +86,8 @@ struct PreparedConfig {
   LawConfig<N> law{};
   float cpw_to_mps = 0.0F;  // one count per velocity window, in m/s
   control::Compensator<N> compensator{};
-  bool delayed = false;  // the tick runs control_law_delayed (proposed-sampled at d >= 1)
+  control::CoulombEstimator<N> coulomb{};  // run by the tick when compensator.coulomb_online()
+  bool delayed = false;                    // the tick runs control_law_delayed (proposed-sampled at d >= 1)
   FaultTicks faults{};
 };
 
@@ -144,9 +146,13 @@ class BasicAxis {
   [[nodiscard]] AxisState state() const noexcept { return state_; }
   [[nodiscard]] Fault fault() const noexcept { return fault_; }
   [[nodiscard]] const Telemetry& telemetry() const noexcept { return telemetry_; }
+  // The law's adapted state: learned break-aways, the on-line Coulomb bound (tools, tests, telemetry of 9/10).
+  [[nodiscard]] const control::Compensator<N>& compensator() const noexcept { return compensator_; }
 
  private:
   void enter_fault(Fault f) noexcept;
+  // Out of line: the tick without the on-line Coulomb bound keeps its code.
+  [[gnu::noinline]] void coulomb_step(std::int32_t position_counts, V command) noexcept;
   void stop_identification(IdentAbort reason) noexcept;
 
   hal::Drive& drive_;
@@ -155,6 +161,8 @@ class BasicAxis {
   float cpw_to_mps_ = 0.0F;  // one count per velocity window, in m/s
   control::VelocityEstimator estimator_{};
   control::Compensator<N> compensator_{};
+  control::CoulombEstimator<N> coulomb_{};
+  bool coulomb_online_ = false;  // reset on enable and on a fault: a slide measured across an open loop is not one
   Identifier identifier_{};
   AxisState state_ = AxisState::disabled;
   Fault fault_ = Fault::none;

@@ -92,6 +92,7 @@ enum class ParamError : std::uint8_t {
       19,           // following_error_limit_counts outside [0, 1e9] or following_error_time_ms outside [0, 60000]
   stall_time = 20,  // stall_time_ms outside [0, 60000]
   encoder_glitch_limit = 21,  // max_counts_per_tick outside [0, 1e9]
+  coulomb_estimate = 22,      // coulomb_margin_N or coulomb_rise_N not finite or outside [0, 1e6] N
 };
 
 const char* to_string(ParamError e) noexcept;

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "firmware/control/coulomb_estimator.hpp"
 #include "firmware/control/numeric.hpp"
 
 namespace firmware::control {
@@ -106,6 +107,13 @@ struct CompensatorParams {
   // level that breaks the axis away is learned as before and, above f_o, sets the moving over-compensation to it
   // plus the margin: Eq. (5) is kept with the learned f_s in place of the configured f_o, up to the ceiling.
   T breakaway_ceiling_ratio = T(1.5);
+  // The on-line Coulomb bound (9/10, coulomb_estimator.hpp): every rest-to-rest slide measures the direction's mean
+  // sliding friction F, and f_u of proposed and proposed-sampled follows Eq. (6) with it: f_u <= F - its quantisation
+  // - coulomb_margin_N, never above the configured f_u, never below 0. Down at once (the safe side of Eq. 6), up by
+  // at most coulomb_rise_N per slide (the bounded adaptation rate).
+  bool coulomb_online = true;
+  T coulomb_margin_N = T(0.5);
+  T coulomb_rise_N = T(0.25);
 };
 
 // Eq. (4) refined for a sampled, quantised loop ("proposed-sampled"). Refinements that keep Table 1's signs:
@@ -208,6 +216,14 @@ class SampledProposedCompensator {
 
   // The learned break-away force of a direction (+1 / -1), 0 while unknown.
   [[nodiscard]] constexpr T learned(int direction) const noexcept { return learned_[direction > 0 ? kPos : kNeg]; }
+
+  // The f_u of a direction (a magnitude) as the tick uses it from the next tick on: the on-line Coulomb bound
+  // (Compensator::bound_fu). The stop in progress and what was learned stay.
+  constexpr void set_fu(int direction, T fu) noexcept {
+    const auto d = side(direction);
+    fu_[d] = fu;
+    fu_command_[d] = direction > 0 ? fu : -fu;  // Eq. (4) rows 2 and 4
+  }
 
  private:
   template <typename N>
@@ -347,8 +363,44 @@ class Compensator {
       kind_ = CompensatorKind::proposed;
     }
     delayed_ = d > 0 && kind_ == CompensatorKind::proposed_sampled;
+    coulomb_online_ = p.coulomb_online;
+    coulomb_margin_N_ = p.coulomb_margin_N;
+    coulomb_rise_N_ = p.coulomb_rise_N;
+    fu_configured_[0] = fu_now_[0] = p.fu_neg;
+    fu_configured_[1] = fu_now_[1] = p.fu_pos;
+    estimate_[0] = estimate_[1] = 0.0F;
   }
+  // Forgets the stop and the learned break-aways; the on-line Coulomb bound stays (the friction did not change
+  // because the loop was opened): only configure() resets it.
   constexpr void reset() noexcept { sampled_.reset(); }
+
+  [[nodiscard]] constexpr bool coulomb_online() const noexcept { return coulomb_online_; }
+
+  // The on-line Coulomb bound (9/10): a slide in e.direction measured the mean sliding friction e.friction_N. Eq. (6)
+  // with it: f_u <= F - uncertainty - margin, in [0, configured f_u]; lowered at once, raised by at most the rise per
+  // slide. Rare (once per slide): float. Applies to proposed and proposed-sampled (their f_u); the conventional and
+  // Kubo estimates stay as configured.
+  constexpr void bound_fu(const CoulombEstimate& e) noexcept {
+    if (e.direction == 0) return;
+    const int i = e.direction > 0 ? 1 : 0;
+    estimate_[i] = e.friction_N;
+    float fu = e.friction_N - e.uncertainty_N - coulomb_margin_N_;
+    if (fu > fu_configured_[i]) fu = fu_configured_[i];
+    if (fu > fu_now_[i] + coulomb_rise_N_) fu = fu_now_[i] + coulomb_rise_N_;
+    if (fu < 0.0F) fu = 0.0F;
+    fu_now_[i] = fu;
+    const T v = N::value(fu);
+    sampled_.set_fu(e.direction, v);
+    (e.direction > 0 ? proposed_.fu_pos : proposed_.fu_neg) = v;
+  }
+  // The f_u in force for a direction (+1 / -1), and the last sliding friction measured there (0: none yet).
+  [[nodiscard]] constexpr float fu_in_force(int direction) const noexcept { return fu_now_[direction > 0 ? 1 : 0]; }
+  [[nodiscard]] constexpr float coulomb_estimate(int direction) const noexcept {
+    return estimate_[direction > 0 ? 1 : 0];
+  }
+  [[nodiscard]] constexpr float learned_breakaway(int direction) const noexcept {
+    return N::to_float(sampled_.learned(direction));
+  }
 
   // True when configured for proposed-sampled with a ramp at d >= 1: the tick must then call compensate_delayed().
   [[nodiscard]] constexpr bool delayed() const noexcept { return delayed_; }
@@ -375,6 +427,12 @@ class Compensator {
   ProposedCompensator<T> proposed_{};
   SampledProposedCompensator<T> sampled_{};
   bool delayed_ = false;  // proposed-sampled at d >= 1: compensate_delayed(), not operator()
+  bool coulomb_online_ = false;
+  float coulomb_margin_N_ = 0.0F;
+  float coulomb_rise_N_ = 0.0F;
+  float fu_configured_[2] = {};  // [0]: -x, [1]: +x
+  float fu_now_[2] = {};
+  float estimate_[2] = {};
 };
 
 // Stateless dispatch in float for the memoryless kinds (tests, analysis), with the Kubo threshold in the input's
