@@ -62,3 +62,13 @@ add_test(NAME sim_drive_plant_options COMMAND sh -c "\
 \"$0\" --help | grep -q -- '--resonance-hz' && \
 { \"$0\" --plant two-mass --encoder-side nope 2>&1 | grep -q 'encoder-side must be motor or load'; } && \
 { \"$0\" --plant two-mass --encoder-side nope 2>/dev/null; test $? -eq 1; }" $<TARGET_FILE:sim-drive>)
+
+# axis-sim drift-run (9/10, docs/compensation.md "Following a drifting plant"): with f_c drifting from 6 N down to
+# 4.2 N, below the configured f_u = 5 N, the on-line Coulomb bound keeps Eq. (6) at the end of every move and every
+# move within one count over CAN (60 s: 120 moves); the fixed f_u breaks Eq. (6) for part of the run; a bad
+# --move-period is a usage error.
+add_test(NAME axis_sim_drift_run COMMAND sh -c "\
+{ \"$0\" drift-run --fc 6 --duration 60 --drive-delay-ticks 1 --delay-ticks 1 --json | grep -q '\"moves\": 120, \"within_one_count\": 120, .*\"eq6_held\": 120'; } && \
+{ \"$0\" drift-run --fc 6 --duration 60 --drive-delay-ticks 1 --delay-ticks 1 --coulomb-online 0 --json | grep -qv '\"eq6_held\": 120'; } && \
+{ \"$0\" drift-run --move-period 0 2>/dev/null; test $? -eq 2; } && \
+\"$0\" drift-run --help | grep -q -- '--move-period'" $<TARGET_FILE:axis-sim>)

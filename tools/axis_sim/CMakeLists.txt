@@ -1,5 +1,6 @@
 # The scenario library (also used by tests and benchmarks) and the axis-sim command.
 add_library(axis_sim_lib STATIC
+  drift_run.cpp
   identify.cpp
   metrics.cpp
   options.cpp

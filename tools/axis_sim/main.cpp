@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "drift_run.hpp"
 #include "identify.hpp"
 #include "options.hpp"
 #include "paper_cases.hpp"
@@ -32,6 +33,8 @@ void print_help() {
       "            proposed (f_u=5, f_o=19.5); the compensator options are set per case\n"
       "  sweep     the robustness benchmark: a grid of steps and friction errors per compensator (sweep --help)\n"
       "  identify  the firmware's friction identification against the simulated plant (identify --help)\n"
+      "  drift-run a long run of moves on a plant whose friction drifts: what the law's estimates follow\n"
+      "            (drift-run --help)\n"
       "  help      this text\n"
       "\n"
       "output options:\n"
@@ -118,6 +121,7 @@ int main(int argc, char** argv) {
   // These parse their own options (and their own --help).
   if (cmd == "sweep") return axis_sim::sweep_main(argc, argv);
   if (cmd == "identify") return axis_sim::identify_main(argc, argv);
+  if (cmd == "drift-run") return axis_sim::drift_run_main(argc, argv);
   if (tools_common::wants_help(argc, argv, 2)) {
     print_help();
     return 0;
