@@ -367,8 +367,6 @@ void BasicAxis<N>::tick() noexcept {
     }
     drive_.command_torque(telemetry_.law.u_c);
     // After the command: the on-line Coulomb bound (9/10) acts from the next tick on.
-    if (coulomb_online_) [[unlikely]]
-      coulomb_step(telemetry_.position_counts, out.u_c);
   };
   const auto e = static_cast<std::int32_t>(e64);
   if (delayed_) [[unlikely]] {
@@ -376,13 +374,12 @@ void BasicAxis<N>::tick() noexcept {
   } else {
     command(control_law(law_, compensator_, e, velocity, v_sign));
   }
-}
-
-template <typename N>
-void BasicAxis<N>::coulomb_step(std::int32_t position_counts, V command) noexcept {
-  const control::CoulombEstimate est = coulomb_.update(position_counts, command);
-  if (est.direction != 0) [[unlikely]]
-    compensator_.bound_fu(est);
+  // After the command, with it as the drive got it: the on-line Coulomb bound (9/10) acts from the next tick on. A
+  // tick that faulted instead reset the estimator (enter_fault): the sample it takes here only primes it again, and
+  // enable() resets it once more.
+  if (coulomb_online_ && coulomb_.update(telemetry_.position_counts, telemetry_.law.u_c)) [[unlikely]] {
+    compensator_.bound_fu(coulomb_.estimate());  // rare: once per slide, out of line
+  }
 }
 
 // The two instantiations: the firmware image uses DefaultNumeric (build option AXIS_NUMERIC), axis-sim either.

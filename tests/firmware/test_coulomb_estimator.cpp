@@ -1,12 +1,11 @@
 // The on-line Coulomb estimate (coulomb_estimator.hpp) against a rigid mass with Coulomb friction integrated finely
 // here: random slides (a kick, then a braking or a pushing force below or above the friction), random sub-count
-// start positions and frictions, float and fixed point, delay 0 and 1. The estimate must lie within its stated
+// start positions and frictions, delays 0, 1 and 3. The estimate must lie within its stated
 // quantisation bound of the true friction for every slide it reports.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <random>
-#include <type_traits>
 
 #include "firmware/control/compensators.hpp"
 #include "firmware/control/coulomb_estimator.hpp"
@@ -44,24 +43,22 @@ struct Mass {
   [[nodiscard]] std::int32_t counts() const { return static_cast<std::int32_t>(std::floor(x / kMpc)); }
 };
 
-template <typename N>
 struct Run {
   int reported = 0;
   double worst_error_over_bound = 0.0;  // |F_hat - fc| / uncertainty, largest
   double worst_error_N = 0.0;
 };
 
-template <typename N>
-Run<N> random_slides(int delay, unsigned seed) {
+Run random_slides(int delay, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
-  Run<N> r;
+  Run r;
   for (int slide = 0; slide < 300; ++slide) {
     Mass m;
     m.fc = 3.0 + 9.0 * uni(rng);
     m.fs = m.fc * (1.05 + 0.5 * uni(rng));
     m.x = uni(rng) * kMpc;  // anywhere inside a count
-    CoulombEstimator<N> e;
+    CoulombEstimator e;
     e.configure(static_cast<float>(kB * kMpc * kRate), static_cast<float>(0.5 * kJ * kMpc * kRate * kRate), delay);
     const double dir = uni(rng) < 0.5 ? -1.0 : 1.0;
     const double kick = m.fs + 1.0 + 15.0 * uni(rng);
@@ -74,8 +71,8 @@ Run<N> random_slides(int delay, unsigned seed) {
     for (int k = 0; k < 400 && !got; ++k) {
       const double p = k < 2 ? 0.0 : (k < 2 + kick_ticks ? dir * kick : (k < 200 ? dir * hold : 0.0));
       sent[k] = p;
-      const CoulombEstimate est = e.update(m.counts(), N::value(static_cast<float>(p)));
-      if (est.direction != 0) {
+      if (e.update(m.counts(), static_cast<float>(p))) {
+        const CoulombEstimate& est = e.estimate();
         CHECK(est.direction == static_cast<int>(dir));
         f_hat = est.friction_N;
         bound = est.uncertainty_N;
@@ -90,8 +87,8 @@ Run<N> random_slides(int delay, unsigned seed) {
     const double err = std::fabs(static_cast<double>(f_hat) - m.fc);
     INFO("slide " << slide << " fc " << m.fc << " estimate " << f_hat << " bound " << bound << " over " << ticks
                   << " ticks, delay " << delay);
-    // The quantisation bound, plus what the number type and the sub-step integration add (1e-3 N).
-    CHECK(err <= static_cast<double>(bound) + 1e-3 + (std::is_same_v<N, FixedNumeric> ? 1e-3 : 0.0));
+    // The quantisation bound, plus what float and the sub-step integration add (1e-3 N).
+    CHECK(err <= static_cast<double>(bound) + 1e-3);
     if (err / static_cast<double>(bound) > r.worst_error_over_bound) {
       r.worst_error_over_bound = err / static_cast<double>(bound);
     }
@@ -102,10 +99,9 @@ Run<N> random_slides(int delay, unsigned seed) {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("coulomb estimator: random slides of a rigid mass are measured within the stated bound", "[coulomb]",
-                   FloatNumeric, FixedNumeric) {
+TEST_CASE("coulomb estimator: random slides of a rigid mass are measured within the stated bound", "[coulomb]") {
   for (int delay : {0, 1, 3}) {
-    const auto r = random_slides<TestType>(delay, 17U + static_cast<unsigned>(delay));
+    const auto r = random_slides(delay, 17U + static_cast<unsigned>(delay));
     INFO("delay " << delay << ": " << r.reported << " slides reported, worst error " << r.worst_error_N
                   << " N, worst error / bound " << r.worst_error_over_bound);
     CHECK(r.reported >= 120);  // about half are long enough (the short ones are refused: kMinTicks)
@@ -116,18 +112,18 @@ TEMPLATE_TEST_CASE("coulomb estimator: random slides of a rigid mass are measure
 }
 
 TEST_CASE("coulomb estimator: a slide too short or a loop opened in between reports nothing", "[coulomb]") {
-  CoulombEstimator<FloatNumeric> e;
+  CoulombEstimator e;
   e.configure(1e-3F, 1.0F, 0);
   // 5 moving ticks: b - a = 5 - 3 = 2 < kMinTicks.
   std::int32_t x = 0;
   e.update(x, 0.0F);
-  for (int k = 0; k < 5; ++k) CHECK(e.update(x += 3, 10.0F).direction == 0);
-  CHECK(e.update(x, 0.0F).direction == 0);
+  for (int k = 0; k < 5; ++k) CHECK_FALSE(e.update(x += 3, 10.0F));
+  CHECK_FALSE(e.update(x, 0.0F));
   // A long slide, reset in the middle: nothing from it.
-  for (int k = 0; k < 20; ++k) CHECK(e.update(x += 3, 10.0F).direction == 0);
+  for (int k = 0; k < 20; ++k) CHECK_FALSE(e.update(x += 3, 10.0F));
   e.reset();
-  CHECK(e.update(x, 0.0F).direction == 0);
-  CHECK(e.update(x, 0.0F).direction == 0);
+  CHECK_FALSE(e.update(x, 0.0F));
+  CHECK_FALSE(e.update(x, 0.0F));
 }
 
 TEST_CASE("coulomb bound: f_u follows Eq. (6) with the measured friction, down at once and up at a bounded rate",

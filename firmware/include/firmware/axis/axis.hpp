@@ -86,8 +86,8 @@ struct PreparedConfig {
   LawConfig<N> law{};
   float cpw_to_mps = 0.0F;  // one count per velocity window, in m/s
   control::Compensator<N> compensator{};
-  control::CoulombEstimator<N> coulomb{};  // run by the tick when compensator.coulomb_online()
-  bool delayed = false;                    // the tick runs control_law_delayed (proposed-sampled at d >= 1)
+  control::CoulombEstimator coulomb{};  // run by the tick when compensator.coulomb_online()
+  bool delayed = false;                 // the tick runs control_law_delayed (proposed-sampled at d >= 1)
   FaultTicks faults{};
 };
 
@@ -151,8 +151,6 @@ class BasicAxis {
 
  private:
   void enter_fault(Fault f) noexcept;
-  // Out of line: the tick without the on-line Coulomb bound keeps its code.
-  [[gnu::noinline]] void coulomb_step(std::int32_t position_counts, V command) noexcept;
   void stop_identification(IdentAbort reason) noexcept;
 
   hal::Drive& drive_;
@@ -161,7 +159,7 @@ class BasicAxis {
   float cpw_to_mps_ = 0.0F;  // one count per velocity window, in m/s
   control::VelocityEstimator estimator_{};
   control::Compensator<N> compensator_{};
-  control::CoulombEstimator<N> coulomb_{};
+  control::CoulombEstimator coulomb_{};
   bool coulomb_online_ = false;  // reset on enable and on a fault: a slide measured across an open loop is not one
   Identifier identifier_{};
   AxisState state_ = AxisState::disabled;

@@ -16,31 +16,27 @@
 //
 // A slide ends at the first tick that does not move its way (a rest or a reversal); one with b - a below kMinTicks or
 // above kMaxTicks is discarded. Bounded work per tick,
-// no heap; the sum in the number type (64 bits of raw Q15.16 in fixed point), the rare result in float.
+// no heap. In float in both numeric variants: it reads the command as the drive gets it (hal::Drive takes a float),
+// after the law.
 #pragma once
 
 #include <array>
 #include <cstdint>
-#include <type_traits>
-
-#include "firmware/control/numeric.hpp"
 
 namespace firmware::control {
 
 struct CoulombEstimate {
-  int direction = 0;           // +1 / -1: a slide in that direction ended; 0: none this tick
+  int direction = 0;           // +1 / -1: the direction of the slide
   float friction_N = 0.0F;     // the mean sliding friction over it (a magnitude)
   float uncertainty_N = 0.0F;  // the counts' quantisation over its length: 2 kJ/2 / n
   std::int32_t ticks = 0;      // n = b - a
 };
 
-template <typename N>
 class CoulombEstimator {
  public:
-  using V = typename N::Value;
   static constexpr std::int32_t kMinTicks = 5;
   static constexpr std::int32_t kMaxTicks = 20000;  // 20 s at 1 kHz: the sum stays far inside float's and int64's range
-  static constexpr int kMaxDelay = 15;
+  static constexpr int kMaxDelay = 8;               // StabilitySettings::kMaxDelayTicks
 
   // kB_per_count: B * metres_per_count * rate (N per count); kJ_half: J * metres_per_count * rate^2 / 2 (N tick per
   // count); delay_ticks: d, 0..kMaxDelay.
@@ -52,31 +48,50 @@ class CoulombEstimator {
   }
   // Forget the slide in progress and the commands in flight (the loop was opened).
   constexpr void reset() noexcept {
-    phase_ = Phase::rest;
-    primed_ = false;
-    commands_.fill(V{});
+    phase_ = Phase::unprimed;
+    commands_.fill(0.0F);
   }
 
-  // Once per closed-loop tick k, after the command: x the sample of tick k, command the command it sent.
-  constexpr CoulombEstimate update(std::int32_t x, V command) noexcept {
-    CoulombEstimate out;
+  // Once per closed-loop tick k, after the command: x the sample of tick k, command the command it sent. True when a
+  // slide ended with an estimate (estimate()). The common tick (at rest, no count change) keeps only the sample and
+  // the command; the rest is out of line.
+  constexpr bool update(std::int32_t x, float command) noexcept {
+    bool done = false;
+    if (phase_ != Phase::rest || x != x1_) [[unlikely]]
+      done = step(x);
+    x1_ = x;
+    push(command);
+    return done;
+  }
+  [[nodiscard]] constexpr const CoulombEstimate& estimate() const noexcept { return estimate_; }
+
+ private:
+  enum class Phase : std::uint8_t { unprimed, rest, started, anchored, measuring };
+  static constexpr int kSize = 16;
+  static_assert(kSize > kMaxDelay + 2, "the ring holds P_{k-1}, P_{k-2} and P_{k-3}");
+
+  // A tick inside a slide, or the one that starts it; update() then sets x1_ = x and keeps the command.
+  [[gnu::noinline]] constexpr bool step(std::int32_t x) noexcept {
     const std::int32_t moved = diff(x, x1_);
     const int s = moved > 0 ? 1 : (moved < 0 ? -1 : 0);
-    if (phase_ == Phase::rest) [[likely]] {  // the common tick: only the last sample and the command are kept
-      if (s != 0 && primed_) start(s);
-      primed_ = true;
-      x1_ = x;
-      push(command);
-      return out;
+    const float acting = acting_before(0);  // P_{k-1}: the command acting over [k-1, k), sent at tick k-1-d
+    if (phase_ == Phase::measuring && s == dir_) [[likely]] {  // sliding on (the length is checked at the end)
+      add(acting);
+      x3_ = x2_;
+      x2_ = x1_;
+      return false;
     }
-    // P_{k-1}: the command acting over [k-1, k), sent at tick k-1-d.
-    const V acting = commands_[static_cast<std::size_t>((head_ + kSize - delay_) & (kSize - 1))];
+    bool done = false;
     switch (phase_) {
-      case Phase::rest: break;  // handled above
-      case Phase::started:      // the slide's first tick m was the last: this one is the anchor a = m + 1
+      case Phase::unprimed:  // the first sample after a reset: x1_ is not a sample yet
+        phase_ = Phase::rest;
+        return false;
+      case Phase::rest:  // the count moved (update() calls only then): a slide starts, m = k
+        start(s);
+        return false;
+      case Phase::started:  // the slide's first tick m was the last: this one is the anchor a = m + 1
         if (s == dir_) {
           phase_ = Phase::anchored;
-          p_before_anchor_ = acting;  // P_{a-1}
         } else {
           restart(s);
         }
@@ -84,8 +99,8 @@ class CoulombEstimator {
       case Phase::anchored:  // a + 1: v_a, and the first interval of the sum
         if (s == dir_) {
           anchor_x_ = x1_;
-          jva_ = kJ_half_ * static_cast<float>(diff(x, x2_)) - 0.25F * (to_N(acting) - to_N(p_before_anchor_));
-          sum_ = Acc{};
+          jva_ = kJ_half_ * static_cast<float>(diff(x, x2_)) - 0.25F * (acting - acting_before(1));
+          sum_ = 0.0F;
           adds_ = 0;
           add(acting);  // P_a
           phase_ = Phase::measuring;
@@ -96,36 +111,25 @@ class CoulombEstimator {
       case Phase::measuring:
         add(acting);
         if (s == -dir_) {  // reversed without a rest: b = k - 2 moved this way on both sides all the same
-          out = finish();
+          done = finish();
           start(s);
           break;
         }
-        if (adds_ > kMaxTicks) {
-          phase_ = Phase::rest;
-        } else if (s == 0) {  // rest at e = k: b = e - 2
-          out = finish();
+        if (s == 0) {  // rest at e = k: b = e - 2
+          done = finish();
           phase_ = Phase::rest;
         }
         break;
     }
     x3_ = x2_;  // meaningful from the anchor on (at rest only x1_ is kept)
     x2_ = x1_;
-    x1_ = x;
-    push(command);
-    return out;
+    return done;
   }
-
- private:
-  enum class Phase : std::uint8_t { rest, started, anchored, measuring };
-  static constexpr int kSize = 16;
-  static_assert(kSize > kMaxDelay, "the ring holds P_{k-1}");
-  using Acc = std::conditional_t<std::is_same_v<V, float>, float, std::int64_t>;
 
   // Modulo 2^32: the true difference for any motion below 2^31 counts, also across the count's wrap.
   static constexpr std::int32_t diff(std::int32_t a, std::int32_t b) noexcept {
     return static_cast<std::int32_t>(static_cast<std::uint32_t>(a) - static_cast<std::uint32_t>(b));
   }
-  static constexpr float to_N(V v) noexcept { return N::to_float(v); }
   constexpr void start(int s) noexcept {
     dir_ = s;
     phase_ = Phase::started;
@@ -137,61 +141,50 @@ class CoulombEstimator {
       phase_ = Phase::rest;
     }
   }
-  constexpr void push(V command) noexcept {
+  // P_{k-1-back}, during step() at tick k (the ring's head is the command of tick k-1).
+  [[nodiscard]] constexpr float acting_before(int back) const noexcept {
+    return commands_[static_cast<std::size_t>((head_ + kSize - delay_ - back) & (kSize - 1))];
+  }
+  constexpr void push(float command) noexcept {
     head_ = (head_ + 1) & (kSize - 1);
     commands_[static_cast<std::size_t>(head_)] = command;
   }
-  constexpr void add(V c) noexcept {
-    if constexpr (std::is_same_v<V, float>) {
-      sum_ += c;
-    } else {
-      sum_ += c.raw();
-    }
-    last_[2] = last_[1];
-    last_[1] = last_[0];
-    last_[0] = c;
+  constexpr void add(float c) noexcept {
+    sum_ += c;
     ++adds_;
-  }
-  [[nodiscard]] constexpr float sum_N() const noexcept {
-    if constexpr (std::is_same_v<V, float>) {
-      return sum_;
-    } else {
-      return static_cast<float>(sum_) / static_cast<float>(std::int64_t{1} << V::kFracBits);
-    }
   }
   // At the tick e that ends the slide (rare: once per slide; float in both number types). The sum holds P_a..P_{e-1}; b
   // = e - 2, so P_{e-2} = P_b and P_{e-1} leave it, and v_b comes from x_{e-1} - x_{e-3} (x1_ = x_{e-1} before the
-  // shift, x3_ = x_{e-3}) with P_b - P_{b-1} = last_[1] - last_[2].
-  [[nodiscard]] constexpr CoulombEstimate finish() const noexcept {
-    CoulombEstimate out;
-    const std::int32_t n = adds_ - 2;
-    if (n < kMinTicks) return out;
-    const float sum = sum_N() - to_N(last_[0]) - to_N(last_[1]);
-    const float jvb = kJ_half_ * static_cast<float>(diff(x1_, x3_)) - 0.25F * (to_N(last_[1]) - to_N(last_[2]));
+  // shift, x3_ = x_{e-3}) with P_b - P_{b-1}; the P come from the ring of commands.
+  constexpr bool finish() noexcept {
+    if (adds_ < kMinTicks + 2 || adds_ > kMaxTicks + 2) return false;
+    const auto n = static_cast<std::int32_t>(adds_ - 2);
+    CoulombEstimate& out = estimate_;
+    const float p1 = acting_before(0), p2 = acting_before(1), p3 = acting_before(2);
+    const float sum = sum_ - p1 - p2;  // P_{e-1} and P_{e-2} = P_b
+    const float jvb = kJ_half_ * static_cast<float>(diff(x1_, x3_)) - 0.25F * (p2 - p3);
     const float total = sum - kB_ * static_cast<float>(diff(x2_, anchor_x_)) - (jvb - jva_);
     const auto nf = static_cast<float>(n);
     out.direction = dir_;
     out.friction_N = static_cast<float>(dir_) * total / nf;
     out.uncertainty_N = 2.0F * kJ_half_ / nf;
     out.ticks = n;
-    return out;
+    return true;
   }
 
   float kB_ = 0.0F;
   float kJ_half_ = 0.0F;
   int delay_ = 0;
-  std::array<V, kSize> commands_{};
+  std::array<float, kSize> commands_{};
   int head_ = 0;
-  bool primed_ = false;
-  Phase phase_ = Phase::rest;
+  Phase phase_ = Phase::unprimed;
   int dir_ = 0;
   std::int32_t x1_ = 0, x2_ = 0, x3_ = 0;  // x_{k-1}, x_{k-2}, x_{k-3} (during update: before the shift)
-  V p_before_anchor_{};                    // P_{a-1}
   std::int32_t anchor_x_ = 0;              // x_a
   float jva_ = 0.0F;                       // J v_a / T, N tick
-  std::array<V, 3> last_{};                // the last three commands added: P_{k-1}, P_{k-2}, P_{k-3}
-  std::int32_t adds_ = 0;
-  Acc sum_{};
+  std::uint32_t adds_ = 0;                 // unsigned: a slide of 2^32 ticks wraps (and is discarded), no overflow
+  float sum_ = 0.0F;
+  CoulombEstimate estimate_{};
 };
 
 }  // namespace firmware::control
