@@ -83,14 +83,19 @@ int main(int argc, char** argv) {
   bool fixed = false;
   bool law_only = false;
   int delay = 0;
+  const char* source = "encoder";
+  int observer_sign = firmware::axis::VelocityObserverParams{}.sign_from_observer ? 1 : 0;
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--help")) {
       std::printf(
           "usage: tick-cost [--ticks N] [--compensator none|conventional|kubo|proposed|proposed-sampled]\n"
           "                 [--numeric float|fixed] [--law-only] [--delay D]\n"
+          "                 [--velocity-source encoder|observer] [--observer-sign 0|1 (default: shipped)]\n"
           "--law-only: PD plus compensator alone (law_step), without feedback, estimator and drive calls.\n"
           "--delay D: the loop's transport delay in ticks (default 0), as configured for the compensator (at D >= 1\n"
           "           proposed-sampled holds off over the delay and ramps at breakaway_ramp_delayed_Nps).\n"
+          "--velocity-source: the count difference (default) or the velocity observer (VelocitySource::observer,\n"
+          "           shipped tuning); --observer-sign 1: the compensator's v sign from the observer too.\n"
           "Runs the firmware tick N times (default 100000) against a replayed encoder trace and prints ns/tick.\n"
           "Under callgrind (see tools/bench) it gives instructions per tick.\n");
       return 0;
@@ -100,6 +105,8 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[a], "--numeric") && a + 1 < argc) fixed = !std::strcmp(argv[++a], "fixed");
     if (!std::strcmp(argv[a], "--law-only")) law_only = true;
     if (!std::strcmp(argv[a], "--delay") && a + 1 < argc) delay = std::atoi(argv[++a]);
+    if (!std::strcmp(argv[a], "--velocity-source") && a + 1 < argc) source = argv[++a];
+    if (!std::strcmp(argv[a], "--observer-sign") && a + 1 < argc) observer_sign = std::atoi(argv[++a]);
   }
   firmware::axis::AxisParams p;
   using firmware::control::CompensatorKind;
@@ -113,12 +120,17 @@ int main(int argc, char** argv) {
   p.compensator.kubo_threshold_mps = 1e-3F;
   p.compensator.fo_pos = p.compensator.fo_neg = 19.5F;
   p.compensator.fu_pos = p.compensator.fu_neg = 5.0F;
+  if (!std::strcmp(source, "observer")) {
+    p.velocity_source = firmware::axis::VelocitySource::observer;
+    p.observer.sign_from_observer = observer_sign != 0;
+  }
   using firmware::control::FixedNumeric;
   using firmware::control::FloatNumeric;
   const double ns = law_only ? (fixed ? run_law<FixedNumeric>(p, n, delay) : run_law<FloatNumeric>(p, n, delay))
                              : (fixed ? run<FixedNumeric>(p, n, delay) : run<FloatNumeric>(p, n, delay));
   if (ns < 0) return 1;
-  std::printf("tick-cost: compensator %s, numeric %s, delay %d, %ld ticks, %.1f ns/tick (checksum %g)\n", kind,
-              fixed ? "fixed" : "float", delay, n, ns, static_cast<double>(drive.sink));
+  std::printf("tick-cost: compensator %s, numeric %s, delay %d, velocity %s%s, %ld ticks, %.1f ns/tick (checksum %g)\n",
+              kind, fixed ? "fixed" : "float", delay, source, observer_sign != 0 ? " (its sign)" : "", n, ns,
+              static_cast<double>(drive.sink));
   return 0;
 }

@@ -13,7 +13,8 @@ add_library(axis_firmware STATIC
   src/protocol/protocol.cpp
   src/stability.cpp
   src/stability_report.cpp
-  src/trajectory.cpp)
+  src/trajectory.cpp
+  src/velocity_observer.cpp)
 target_include_directories(axis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(axis_firmware PUBLIC axis_hal)
 target_compile_options(axis_firmware PRIVATE -fno-exceptions -fno-rtti -Wdouble-promotion)

@@ -58,13 +58,18 @@ BasicAxis<N>::BasicAxis(hal::Drive& drive) noexcept : drive_(drive) {
 
 namespace {
 
+// The law's velocity unit in ticks: counts per velocity window, or counts per tick with the observer.
+float velocity_unit_ticks(const AxisParams& p) noexcept {
+  return p.velocity_source == VelocitySource::observer ? 1.0F : static_cast<float>(p.velocity.window_ticks);
+}
+
 // The fixed-point formats' ranges (fixed.hpp): gains in Q7.24, forces in Q15.16. float has no such limit.
 template <typename N>
 bool fits_number_type(const AxisParams& p) noexcept {
   if constexpr (std::is_same_v<N, control::FloatNumeric>) {
     return true;
   } else {
-    const float window = static_cast<float>(p.velocity.window_ticks);
+    const float window = velocity_unit_ticks(p);
     const float kp = p.gains.kp * p.metres_per_count;
     const float kd = p.gains.kd * p.metres_per_count * p.control_rate_hz / window;
     const auto& c = p.compensator;
@@ -93,7 +98,7 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   if (!fits_number_type<N>(p)) return ParamError::fixed_range;
   out.params = p;
   // The law in counts and counts per velocity window (control_law.hpp): scale the SI gains once, here.
-  const float window = static_cast<float>(p.velocity.window_ticks);
+  const float window = velocity_unit_ticks(p);
   out.law.kp_per_count = N::gain(p.gains.kp * p.metres_per_count);
   out.law.kd_per_cpw = N::gain(p.gains.kd * p.metres_per_count * p.control_rate_hz / window);
   out.law.target_band_counts = p.target_band_counts;
@@ -104,6 +109,16 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   out.cpw_to_mps = p.metres_per_count * p.control_rate_hz / window;
   out.compensator.configure(p.compensator, p.control_rate_hz, 1.0F / out.cpw_to_mps, p.stability.delay_ticks);
   out.delayed = out.compensator.delayed();
+  if (p.velocity_source == VelocitySource::observer) {
+    // validate() has checked that the gain exists (tracking index in range, the doubling converged).
+    const control::ObserverGains g = control::observer_gains(
+        control::tracking_index(static_cast<double>(p.observer.accel_noise_mps2),
+                                static_cast<double>(p.metres_per_count), static_cast<double>(p.control_rate_hz)));
+    out.observer_alpha = N::gain(static_cast<float>(g.alpha));
+    out.observer_beta = N::gain(static_cast<float>(g.beta));
+    out.observer_zero_band = N::value(p.observer.zero_band_mps / out.cpw_to_mps);
+    out.observer_neg_zero_band = N::value(-p.observer.zero_band_mps / out.cpw_to_mps);
+  }
   // The fault times in whole ticks, never shorter than asked.
   const auto ticks_of = [&p](std::int32_t ms) {
     return static_cast<std::int32_t>(std::ceil(static_cast<float>(ms) * p.control_rate_hz / 1000.0F));
@@ -127,6 +142,11 @@ void BasicAxis<N>::apply(const Prepared& c) noexcept {
   following_error_ = {};
   stall_ = {};
   estimator_.configure(c.params.velocity);
+  observer_.configure(c.observer_alpha, c.observer_beta);
+  use_observer_ = c.params.velocity_source == VelocitySource::observer;
+  observer_sign_ = use_observer_ && c.params.observer.sign_from_observer;
+  observer_zero_band_ = c.observer_zero_band;
+  observer_neg_zero_band_ = c.observer_neg_zero_band;
 }
 
 template <typename N>
@@ -196,6 +216,7 @@ void BasicAxis<N>::clear_fault() noexcept {
   fault_ = Fault::none;
   state_ = AxisState::disabled;
   estimator_.reset();
+  observer_.reset();
   have_last_position_ = false;  // a glitch that faulted the axis is not compared against again
   drive_.reset_fault();
 }
@@ -247,6 +268,7 @@ void BasicAxis<N>::tick() noexcept {
   if (!fb.valid && booting) {
     drive_.command_torque(0.0F);
     estimator_.reset();
+    observer_.reset();
     have_last_position_ = false;
     telemetry_.law = {};
     return;
@@ -255,6 +277,7 @@ void BasicAxis<N>::tick() noexcept {
     if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::feedback_invalid);
     enter_fault(Fault::feedback_invalid);
     estimator_.reset();
+    observer_.reset();
     have_last_position_ = false;
     telemetry_.law = {};
     return;
@@ -276,15 +299,20 @@ void BasicAxis<N>::tick() noexcept {
     if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::axis_fault);
     enter_fault(Fault::encoder_glitch);
     estimator_.reset();
+    observer_.reset();
     telemetry_.law = {};
     return;
   }
+  if (glitch) observer_.reset();  // disabled or enabling: a re-based count starts the observer afresh
 
   // Velocity estimate (tracked also while disabled, so enabling starts from a true estimate), in counts per window.
   const control::CountVelocity cv = estimator_.update(fb.position_counts);
   V velocity = N::from_counts(cv.delta_counts);
   int v_sign = cv.sign;
-  if (params_.velocity_source == VelocitySource::drive && fb.velocity_valid) {
+  if (use_observer_) {
+    velocity = observer_.update(fb.position_counts);  // counts per tick
+    if (observer_sign_) v_sign = control::sign_with_band(velocity, observer_zero_band_, observer_neg_zero_band_);
+  } else if (params_.velocity_source == VelocitySource::drive && fb.velocity_valid) {
     velocity = N::value(fb.velocity_mps / cpw_to_mps_);
     v_sign = control::sign_with_band(fb.velocity_mps, params_.velocity_zero_band_mps);
   }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "firmware/control/velocity_observer.hpp"
 #include "firmware/stability/stability.hpp"
 
 namespace firmware::axis {
@@ -45,6 +46,9 @@ const char* to_string(ParamError e) noexcept {
       return "following error: the limit must be in [0, 1e9] counts, its time in [0, 60000] ms";
     case ParamError::stall_time: return "stall time must be in [0, 60000] ms";
     case ParamError::encoder_glitch_limit: return "max_counts_per_tick must be in [0, 1e9] counts";
+    case ParamError::velocity_observer:
+      return "velocity observer: accel_noise_mps2 must be finite and in (0, 1e6] m/s^2, zero_band_mps in [0, 1e6], "
+             "and the tracking index sigma_a*T^2/(metres_per_count*sqrt(1/12)) in [1e-4, 1e3]";
   }
   return "unknown error";
 }
@@ -73,7 +77,8 @@ ParamError validate(const AxisParams& p) noexcept {
       !in_range(p.velocity_zero_band_mps, 0.0F, 1e6F)) {
     return ParamError::velocity_zero_band;
   }
-  if (p.velocity_source != VelocitySource::encoder_difference && p.velocity_source != VelocitySource::drive) {
+  if (p.velocity_source != VelocitySource::encoder_difference && p.velocity_source != VelocitySource::drive &&
+      p.velocity_source != VelocitySource::observer) {
     return ParamError::velocity_zero_band;
   }
   if (!in_range(c.breakaway_ramp_Nps, 0.0F, 1e9F) || !in_range(c.breakaway_ramp_delayed_Nps, 0.0F, 1e9F) ||
@@ -95,6 +100,18 @@ ParamError validate(const AxisParams& p) noexcept {
   }
   if (f.stall_time_ms < 0 || f.stall_time_ms > 60000) return ParamError::stall_time;
   if (f.max_counts_per_tick < 0 || f.max_counts_per_tick > 1000000000) return ParamError::encoder_glitch_limit;
+  if (!in_range(p.observer.accel_noise_mps2, 1e-30F, 1e6F) || !in_range(p.observer.zero_band_mps, 0.0F, 1e6F)) {
+    return ParamError::velocity_observer;
+  }
+  if (p.velocity_source == VelocitySource::observer) {
+    const double lambda =
+        control::tracking_index(static_cast<double>(p.observer.accel_noise_mps2),
+                                static_cast<double>(p.metres_per_count), static_cast<double>(p.control_rate_hz));
+    if (!(lambda >= control::kMinTrackingIndex && lambda <= control::kMaxTrackingIndex) ||
+        !control::observer_gains(lambda).converged) {
+      return ParamError::velocity_observer;
+    }
+  }
   const auto& s = p.stability;
   if (s.delay_ticks < 0 || s.delay_ticks > StabilitySettings::kMaxDelayTicks || !in_range(s.min_k2, 1.0F, 1e6F)) {
     return ParamError::stability_settings;

@@ -4,6 +4,8 @@
 #include <limits>
 #include <utility>
 
+#include "firmware/control/velocity_observer.hpp"
+
 namespace firmware::stability {
 namespace {
 
@@ -94,7 +96,37 @@ bool in_bounds(const LoopModel& m) noexcept {
   return m.velocity_window >= 1 && m.velocity_window <= control::VelocityEstimatorConfig::kMaxWindowTicks &&
          m.delay_ticks >= 0 && m.delay_ticks <= axis::StabilitySettings::kMaxDelayTicks && m.J_kg > 0.0 && m.Kt > 0.0 &&
          m.B_Nspm >= 0.0 && m.control_rate_hz > 0.0 &&
-         std::isfinite(m.Kp + m.Kd + m.J_kg + m.B_Nspm + m.Kt + m.control_rate_hz);
+         std::isfinite(m.Kp + m.Kd + m.J_kg + m.B_Nspm + m.Kt + m.control_rate_hz) &&
+         (!m.observer ||
+          (m.observer_alpha > 0.0 && m.observer_alpha <= 1.0 && m.observer_beta > 0.0 && m.observer_beta < 2.0));
+}
+
+// The observer's V_hat/Y = beta*z*(z - 1)/(T*D(z)): D(z) = z^2 - (2 - alpha - beta)*z + 1 - alpha by ascending power.
+void observer_den(const LoopModel& m, double* d) noexcept {
+  d[0] = 1.0 - m.observer_alpha;
+  d[1] = -(2.0 - m.observer_alpha - m.observer_beta);
+  d[2] = 1.0;
+}
+
+// The characteristic polynomial with the observer, for a plant Y/U_n = ny/den (z, ascending, degree n) and delay d:
+// T*D*z^d*den + k*(Kp*T*D + Kd*beta*z*(z - 1))*ny.
+int observer_characteristic(const LoopModel& m, double T, double k, const double* den, const double* ny, int n,
+                            double* c) noexcept {
+  double od[3];
+  observer_den(m, od);
+  double ctrl[3];  // Kp*T*D + Kd*beta*(z^2 - z)
+  const double kb = m.Kd * m.observer_beta;
+  ctrl[0] = m.Kp * T * od[0];
+  ctrl[1] = m.Kp * T * od[1] - kb;
+  ctrl[2] = m.Kp * T * od[2] + kb;
+  const int d = m.delay_ticks;
+  for (int i = 0; i <= n; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      c[i + j + d] += T * od[j] * den[i];
+      c[i + j] += k * ctrl[j] * ny[i];
+    }
+  }
+  return n + 2 + d;
 }
 
 struct Sweep {
@@ -225,6 +257,7 @@ int general_characteristic(const SampledLoop& s, double k, double* c) noexcept {
   w_to_z(p.den, n, den);
   w_to_z(p.num_y, n, ny);
   w_to_z(p.num_v, n, nv);
+  if (m.observer) return observer_characteristic(m, s.T, k, den, ny, n, c);
   if (m.measured_velocity) {
     for (int i = 0; i <= n; ++i) {
       c[i + d] += den[i];
@@ -255,6 +288,14 @@ LoopModel loop_model(const axis::AxisParams& p) noexcept {
   m.control_rate_hz = static_cast<double>(p.control_rate_hz);
   m.velocity_window = p.velocity.window_ticks;
   m.measured_velocity = p.velocity_source == axis::VelocitySource::drive;
+  m.observer = p.velocity_source == axis::VelocitySource::observer;
+  if (m.observer) {
+    const control::ObserverGains g = control::observer_gains(
+        control::tracking_index(static_cast<double>(p.observer.accel_noise_mps2),
+                                static_cast<double>(p.metres_per_count), static_cast<double>(p.control_rate_hz)));
+    m.observer_alpha = g.converged ? g.alpha : 0.0;  // not converged: out of bounds, counted as unstable
+    m.observer_beta = g.converged ? g.beta : 0.0;
+  }
   m.delay_ticks = p.stability.delay_ticks;
   return m;
 }
@@ -294,6 +335,17 @@ SampledLoop discretise(const LoopModel& m, const PlantPolys& plant) noexcept {
   return s;
 }
 
+namespace {
+
+// Kp + Kd*V_hat/Y at z with the observer; its denominator in w = z - 1 (w^2 + (alpha + beta)*w + beta): no
+// cancellation near z = 1.
+cplx observer_ctrl(const LoopModel& m, double T, cplx z, cplx w) noexcept {
+  const cplx d = w * w + (m.observer_alpha + m.observer_beta) * w + m.observer_beta;
+  return m.Kp + div(m.Kd * m.observer_beta * z * w, T * d);
+}
+
+}  // namespace
+
 cplx loop_response(const SampledLoop& s, double theta) noexcept {
   const LoopModel& m = s.m;
   const double c = std::cos(theta), sn = std::sin(theta);
@@ -310,13 +362,19 @@ cplx loop_response(const SampledLoop& s, double theta) noexcept {
       ny = ny * z_minus_1 + p.num_y[i];
       nv = nv * z_minus_1 + p.num_v[i];
     }
-    if (m.measured_velocity) {
+    if (m.observer) {
+      l = div(observer_ctrl(m, s.T, z, z_minus_1) * ny, den);
+    } else if (m.measured_velocity) {
       l = div(m.Kp * ny + m.Kd * nv, den);
     } else {
       const double nt = static_cast<double>(m.velocity_window) * theta;
       const cplx one_minus_zn(one_minus_cos(std::cos(nt), std::sin(nt)), std::sin(nt));
       l = div((m.Kp + m.Kd / (static_cast<double>(m.velocity_window) * s.T) * one_minus_zn) * ny, den);
     }
+  } else if (m.observer) {
+    const cplx z_minus_p(s.one_minus_p - omc, sn);
+    const cplx num = s.b1 * z + s.b0;
+    l = div(observer_ctrl(m, s.T, z, z_minus_1) * num, z_minus_1 * z_minus_p);
   } else if (m.measured_velocity) {
     const cplx z_minus_p(s.one_minus_p - omc, sn);
     const cplx num = s.b1 * z + s.b0;
@@ -343,6 +401,12 @@ int characteristic_polynomial(const SampledLoop& s, double k, double* c) noexcep
   if (!in_bounds(m)) return -1;
   for (int i = 0; i <= kMaxDegree; ++i) c[i] = 0.0;
   if (s.general) return general_characteristic(s, k, c);
+  if (m.observer) {
+    // The rigid plant: den = (z - 1)*(z - p), ny = b1*z + b0.
+    const double den[3] = {s.p, -(1.0 + s.p), 1.0};
+    const double ny[3] = {s.b0, s.b1, 0.0};
+    return observer_characteristic(m, s.T, k, den, ny, 2, c);
+  }
   if (m.measured_velocity) {
     // z^d*(z - 1)*(z - p) + k*(Kp*(b1*z + b0) + Kd*g2*(z - 1))
     c[d + 2] += 1.0;

@@ -100,7 +100,9 @@ std::size_t format(const StabilityReport& r, char* buf, std::size_t size) noexce
   w.put(r.eq7 <= 1.0 ? " <= 1 holds" : " > 1 VIOLATED").put("; inf over w of 1 + Re(1/G(jw)) = ").num(r.margin_inf);
   w.put(" (w -> inf)\n");
   w.put("sampled loop: ").num(m.control_rate_hz).put(" Hz, velocity ");
-  if (m.measured_velocity) {
+  if (m.observer) {
+    w.put("observer alpha = ").num(m.observer_alpha).put(", beta = ").num(m.observer_beta);
+  } else if (m.measured_velocity) {
     w.put("from the drive");
   } else {
     w.put("backward difference over N = ").integer(m.velocity_window).put(" ticks");

@@ -46,10 +46,18 @@ double simulate(const st::LoopModel& m, double k, int ticks) {
   std::deque<double> past(static_cast<std::size_t>(m.velocity_window), y0);  // y_{k-N} .. y_{k-1}
   std::deque<double> pending(static_cast<std::size_t>(m.delay_ticks), 0.0);  // commands not yet applied
   double late = 0.0;
+  double obs_x = 0.0, obs_v = 0.0;
   for (int i = 0; i < ticks; ++i) {
     const double y = plant.x_m;
     if (std::fabs(y) > 1.0) return std::fabs(y) / y0;  // clearly growing
-    const double v = m.measured_velocity ? plant.v_mps : (y - past.front()) / (m.velocity_window * T);
+    double v = m.measured_velocity ? plant.v_mps : (y - past.front()) / (m.velocity_window * T);
+    if (m.observer) {  // predict + correct, in metres and metres per tick (velocity_observer.hpp's recursion)
+      if (i == 0) obs_x = y;
+      const double r = y - (obs_x + obs_v);
+      obs_x += obs_v + m.observer_alpha * r;
+      obs_v += m.observer_beta * r;
+      v = obs_v / T;
+    }
     past.pop_front();
     past.push_back(y);
     pending.push_back(k * (-m.Kp * y - m.Kd * v));
@@ -74,7 +82,10 @@ std::complex<double> loop_by_partial_fractions(const st::LoopModel& m, double th
     const ld terms = std::abs(t1) + r + std::abs(t3);
     *rel_error = static_cast<double>(64 * std::numeric_limits<ld>::epsilon() * terms * m.Kt / m.B_Nspm / std::abs(P));
   }
-  const auto C = ld(m.Kp) + ld(m.Kd) * (ld(1) - std::pow(z, -m.velocity_window)) / (m.velocity_window * T);
+  const ld a = m.observer_alpha, b = m.observer_beta;
+  const auto C = m.observer
+                     ? ld(m.Kp) + ld(m.Kd) * b * z * (z - ld(1)) / (T * (z * z - (ld(2) - a - b) * z + ld(1) - a))
+                     : ld(m.Kp) + ld(m.Kd) * (ld(1) - std::pow(z, -m.velocity_window)) / (m.velocity_window * T);
   const auto Pv = ld(m.Kt) / m.B_Nspm * (ld(1) - p) / (z - p);  // the drive's velocity: v_{k+1} = p*v_k + ...
   const auto L = (m.measured_velocity ? ld(m.Kp) * P + ld(m.Kd) * Pv : C * P) * std::pow(z, -m.delay_ticks);
   return {static_cast<double>(L.real()), static_cast<double>(L.imag())};
@@ -225,6 +236,43 @@ TEST_CASE("stability: the sampled loop's gain limit agrees with a time-domain si
   const st::StabilityReport r = st::analyse(m, 1.0);
   CHECK(simulate(m, 0.98 * r.k_limit, 20000) < 1e-1);
   CHECK(simulate(m, 1.02 * r.k_limit, 20000) > 1e1);
+}
+
+TEST_CASE("stability: the velocity observer's loop agrees with a time-domain simulation", "[stability][observer]") {
+  // Tracking indices from the near count difference (1e3) to a slow observer (1e-3): the certificate's k = 1
+  // verdict and its gain limit against the loop simulated with the observer's own recursion.
+  int stable = 0, unstable = 0;
+  for (double lambda : {1e3, 10.0, 1.0, 0.3, 0.1, 0.03, 1e-3}) {
+    for (int delay : {0, 1}) {
+      st::LoopModel m = paper(1, delay);
+      const auto g = firmware::control::observer_gains(lambda);
+      REQUIRE(g.converged);
+      m.observer = true;
+      m.observer_alpha = g.alpha;
+      m.observer_beta = g.beta;
+      const st::StabilityReport r = st::analyse(m, 1.0);
+      INFO("lambda = " << lambda << ", d = " << delay << ": alpha " << g.alpha << ", beta " << g.beta << ", stable "
+                       << r.sampled_stable << ", k_limit = " << r.k_limit);
+      if (!r.sampled_stable) {
+        ++unstable;
+        CHECK(simulate(m, 1.0, 20000) > 1e2);  // grows
+        continue;
+      }
+      ++stable;
+      CHECK(simulate(m, 1.0, 20000) < 1e-2);
+      REQUIRE(std::isfinite(r.k_limit));
+      CHECK(simulate(m, 0.97 * r.k_limit, 20000) < 1e-1);  // decays
+      CHECK(simulate(m, 1.03 * r.k_limit, 20000) > 1e1);   // grows
+      CHECK(st::sampled_stable(st::discretise(m), r.k_limit * (1.0 - 1e-6)));
+      CHECK_FALSE(st::sampled_stable(st::discretise(m), r.k_limit * (1.0 + 1e-6)));
+      // The sweep's limits against the dense brute-force search on the independent transfer function.
+      const Brute b = brute_force(m, 20000);
+      CHECK(r.k_limit == Approx(b.k_limit).epsilon(1e-3));
+      CHECK(r.k2 == Approx(std::min(b.k2, b.k_limit)).epsilon(1e-3));
+    }
+  }
+  CHECK(stable >= 6);
+  CHECK(unstable >= 1);  // the slow observer's lag destabilises the paper's PD: the certificate refuses it
 }
 
 TEST_CASE("stability: the frequency sweep agrees with a dense brute-force search", "[stability]") {

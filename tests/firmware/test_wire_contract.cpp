@@ -248,6 +248,7 @@ TEST_CASE("wire contract: axis state, fault and ParamError", "[wire]") {
       {ParamError::following_error_limits, 19, "following_error_limits"},
       {ParamError::stall_time, 20, "stall_time"},
       {ParamError::encoder_glitch_limit, 21, "encoder_glitch_limit"},
+      {ParamError::velocity_observer, 22, "velocity_observer"},
   };
   check_table(errors,
               [](int raw) { return std::string(axis::to_string(static_cast<ParamError>(raw))) != "unknown error"; });

@@ -182,6 +182,20 @@ const std::vector<Param>& table() {
               &SimConfig::velocity_window_ticks),
       integer("velocity-zero-band", "counts", "a count change of at most this over the window means v = 0",
               &SimConfig::velocity_zero_band_counts),
+      word("velocity-source", "",
+           "with --sensor encoder: encoder (the count difference over --velocity-window) | observer (the firmware's "
+           "steady-state Kalman velocity observer on the count)",
+           &SimConfig::velocity_source),
+      num("observer-accel-noise", "m/s^2",
+          "observer: the model's white-noise acceleration sigma_a per tick (larger: faster, noisier; its tracking "
+          "index sigma_a/(rate^2*resolution)*sqrt(12) must be in [1e-4, 1e3])",
+          {&SimConfig::observer_accel_noise_mps2}),
+      integer("observer-sign", "0|1",
+              "observer: 0 the compensator's v sign from the count difference (window, zero band), 1 from the "
+              "observer's estimate with --observer-zero-band",
+              &SimConfig::observer_sign),
+      num("observer-zero-band", "m/s", "observer with --observer-sign 1: |v_hat| at most this means v = 0",
+          {&SimConfig::observer_zero_band_mps}),
       num("u-zero-band", "N", "|u| at most this means u = 0", {&SimConfig::u_zero_band}),
       integer("target-band", "counts", "|e| at most this means u = 0 for the compensator (0: off)",
               &SimConfig::target_band_counts),

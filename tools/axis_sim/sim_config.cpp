@@ -51,6 +51,11 @@ std::string check(const SimConfig& c) {
   if (!finite_in(f.time_variation, 0.0, 0.9)) return "friction-time-variation must be in [0, 0.9]";
   if (!finite_in(f.time_period_s, 1e-3, 1e9)) return "friction-time-period must be in [1e-3, 1e9] s";
   if (c.sensor != "encoder" && c.sensor != "ideal") return "sensor must be encoder or ideal";
+  if (c.velocity_source != "encoder" && c.velocity_source != "observer") {
+    return "velocity-source must be encoder or observer";
+  }
+  if (c.observer_sign != 0 && c.observer_sign != 1) return "observer-sign must be 0 or 1";
+  if (!finite_in(c.observer_zero_band_mps, 0.0, 1e6)) return "observer-zero-band must be in [0, 1e6] m/s";
   if (c.plant_model != "rigid" && c.plant_model != "two-mass") return "plant must be rigid or two-mass";
   if (c.encoder_side != "motor" && c.encoder_side != "load") return "encoder-side must be motor or load";
   if (!finite_in(c.motor_share, 1e-3, 0.999)) return "motor-share must be in [0.001, 0.999]";
@@ -96,8 +101,12 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   a.control_rate_hz = static_cast<float>(c.control_rate_hz);
   const bool ideal = c.sensor == "ideal";
   a.metres_per_count = static_cast<float>(ideal ? c.ideal_resolution_m : c.encoder_resolution_m);
-  a.velocity_source =
-      ideal ? firmware::axis::VelocitySource::drive : firmware::axis::VelocitySource::encoder_difference;
+  a.velocity_source = ideal                             ? firmware::axis::VelocitySource::drive
+                      : c.velocity_source == "observer" ? firmware::axis::VelocitySource::observer
+                                                        : firmware::axis::VelocitySource::encoder_difference;
+  a.observer.accel_noise_mps2 = static_cast<float>(c.observer_accel_noise_mps2);
+  a.observer.sign_from_observer = c.observer_sign != 0;
+  a.observer.zero_band_mps = static_cast<float>(c.observer_zero_band_mps);
   a.gains = {static_cast<float>(c.kp), static_cast<float>(c.kd)};
   auto& k = a.compensator;
   if (c.compensator == "conventional") k.kind = CompensatorKind::conventional;

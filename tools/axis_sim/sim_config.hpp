@@ -48,6 +48,13 @@ struct SimConfig {
   double fu_pos = 5.0;
   double fu_neg = 5.0;
   double kubo_threshold_mps = 1e-3;
+  // The velocity source with the encoder sensor: encoder (the count difference over velocity_window_ticks) or
+  // observer (the firmware's velocity observer on the count, tuned by observer_accel_noise_mps2).
+  std::string velocity_source = "encoder";
+  double observer_accel_noise_mps2 = firmware::axis::VelocityObserverParams{}.accel_noise_mps2;
+  // 1: the compensator's v sign from the observer (with observer_zero_band_mps), 0: from the count difference
+  int observer_sign = firmware::axis::VelocityObserverParams{}.sign_from_observer ? 1 : 0;
+  double observer_zero_band_mps = firmware::axis::VelocityObserverParams{}.zero_band_mps;
   int velocity_window_ticks = 1;
   int velocity_zero_band_counts = 0;
   double u_zero_band = 0.0;

@@ -56,8 +56,10 @@ void print_help() {
       "  --Kt N                 force per command unit [default %g]\n"
       "  --control-rate Hz      the tick rate [default %g]\n"
       "  --velocity-window N    ticks of the backward-difference velocity, 1..%d [default %d]\n"
-      "  --velocity-source S    encoder (backward difference) or drive (the drive's velocity at the tick, as\n"
-      "                         axis-sim's ideal sensor) [default encoder]\n"
+      "  --velocity-source S    encoder (backward difference), drive (the drive's velocity at the tick, as\n"
+      "                         axis-sim's ideal sensor) or observer (the velocity observer on the count)\n"
+      "                         [default encoder]\n"
+      "  --observer-accel-noise A  the observer's acceleration noise sigma_a, m/s^2, > 0 [default %g]\n"
       "  --delay-ticks D        ticks between the tick's command and its effect: 0 in process, 1 over CAN in\n"
       "                         cyclic synchronous mode, 0..%d [default %d]\n"
       "  --min-k2 X             required certified sector [1, k2], >= 1 [default %g]\n"
@@ -90,8 +92,8 @@ void print_help() {
       static_cast<double>(d.gains.kp), static_cast<double>(d.gains.kd), static_cast<double>(d.plant.J_kg),
       static_cast<double>(d.plant.B_Nspm), static_cast<double>(d.plant.Kt), static_cast<double>(d.control_rate_hz),
       firmware::control::VelocityEstimatorConfig::kMaxWindowTicks, d.velocity.window_ticks,
-      firmware::axis::StabilitySettings::kMaxDelayTicks, d.stability.delay_ticks,
-      static_cast<double>(d.stability.min_k2));
+      static_cast<double>(d.observer.accel_noise_mps2), firmware::axis::StabilitySettings::kMaxDelayTicks,
+      d.stability.delay_ticks, static_cast<double>(d.stability.min_k2));
 }
 
 struct Options {
@@ -178,10 +180,12 @@ std::string parse(int argc, char** argv, Options& o) {
     return v == "motor" || v == "load";
   });
   valued("--velocity-source", [&p](const std::string& v) {
-    p.velocity_source =
-        v == "drive" ? firmware::axis::VelocitySource::drive : firmware::axis::VelocitySource::encoder_difference;
-    return v == "encoder" || v == "drive";
+    p.velocity_source = v == "drive"      ? firmware::axis::VelocitySource::drive
+                        : v == "observer" ? firmware::axis::VelocitySource::observer
+                                          : firmware::axis::VelocitySource::encoder_difference;
+    return v == "encoder" || v == "drive" || v == "observer";
   });
+  valued("--observer-accel-noise", real(p.observer.accel_noise_mps2));
   app.add_flag("--json", o.json);
   app.add_flag("--time", o.time);
   app.add_flag("--two-mass-table", o.table);
@@ -277,7 +281,7 @@ void print_json(const Options& o, const fs::StabilityReport& r, const char* mess
                        {"Kt", json_number(m.Kt, 6)},
                        {"control_rate_hz", json_number(m.control_rate_hz, 6)},
                        {"velocity_window", m.velocity_window},
-                       {"velocity_source", m.measured_velocity ? "drive" : "encoder"},
+                       {"velocity_source", m.observer ? "observer" : (m.measured_velocity ? "drive" : "encoder")},
                        {"delay_ticks", m.delay_ticks},
                        {"eq7", json_number(r.eq7, 6)},
                        {"margin_inf", json_number(r.margin_inf, 6)},
@@ -338,7 +342,9 @@ int plot(const std::string& png, std::string csv, const fs::StabilityReport& r, 
   char title[200];
   std::snprintf(title, sizeof title, "Kp = %g, Kd = %g, J = %g, B = %g, Kt = %g; %g Hz, %s, d = %d", m.Kp, m.Kd, m.J_kg,
                 m.B_Nspm, m.Kt, m.control_rate_hz,
-                m.measured_velocity ? "drive velocity" : ("N = " + std::to_string(m.velocity_window)).c_str(),
+                m.observer            ? "observer"
+                : m.measured_velocity ? "drive velocity"
+                                      : ("N = " + std::to_string(m.velocity_window)).c_str(),
                 m.delay_ticks);
   return tools_common::run_python_script("axis-stability",
                                          tools_common::script_path("AXIS_PLOT_SCRIPT", "tools/plot/nyquist_plot.py"),

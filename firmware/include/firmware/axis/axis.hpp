@@ -10,6 +10,7 @@
 #include "firmware/axis/params.hpp"
 #include "firmware/control/numeric.hpp"
 #include "firmware/control/velocity_estimator.hpp"
+#include "firmware/control/velocity_observer.hpp"
 #include "hal/drive.hpp"
 
 namespace firmware::axis {
@@ -83,8 +84,13 @@ template <typename N>
 struct PreparedConfig {
   AxisParams params{};
   LawConfig<N> law{};
-  float cpw_to_mps = 0.0F;  // one count per velocity window, in m/s
+  float cpw_to_mps = 0.0F;  // one count per velocity window (per tick with the observer), in m/s
   control::Compensator<N> compensator{};
+  // VelocitySource::observer: its gains, and the zero band of its estimate (sign_from_observer) in counts per tick.
+  typename N::Gain observer_alpha{};
+  typename N::Gain observer_beta{};
+  typename N::Value observer_zero_band{};
+  typename N::Value observer_neg_zero_band{};
   bool delayed = false;  // the tick runs control_law_delayed (proposed-sampled at d >= 1)
   FaultTicks faults{};
 };
@@ -152,8 +158,13 @@ class BasicAxis {
   hal::Drive& drive_;
   AxisParams params_{};
   LawConfig<N> law_{};
-  float cpw_to_mps_ = 0.0F;  // one count per velocity window, in m/s
+  float cpw_to_mps_ = 0.0F;  // one count per velocity window (per tick with the observer), in m/s
   control::VelocityEstimator estimator_{};
+  control::VelocityObserver<N> observer_{};
+  bool use_observer_ = false;   // VelocitySource::observer
+  bool observer_sign_ = false;  // ... with sign_from_observer
+  V observer_zero_band_{};      // counts per tick
+  V observer_neg_zero_band_{};
   control::Compensator<N> compensator_{};
   Identifier identifier_{};
   AxisState state_ = AxisState::disabled;

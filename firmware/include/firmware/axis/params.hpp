@@ -13,6 +13,21 @@ namespace firmware::axis {
 enum class VelocitySource : std::uint8_t {
   encoder_difference = 0,  // backward difference of encoder counts (the firmware's default)
   drive = 1,               // the drive's own velocity (hal::Feedback::velocity_mps), e.g. an ideal sensor
+  observer = 2,            // the velocity observer on the encoder count (control/velocity_observer.hpp)
+};
+
+// The velocity observer (VelocitySource::observer; docs/compensation.md "Velocity observer"): a steady-state Kalman
+// filter on the count, its gain computed at configure time from accel_noise_mps2.
+struct VelocityObserverParams {
+  // sigma_a: the standard deviation of the model's white-noise acceleration, held over each tick, in m/s^2; in
+  // (0, 1e6], and (with VelocitySource::observer) giving a tracking index sigma_a*T^2/(metres_per_count*sqrt(1/12))
+  // in [1e-4, 1e3]. Larger: a faster, noisier estimate; smaller: smoother, with more lag (the certificate refuses
+  // the paper's loop below about 0.1 m/s^2 at 1 um/count and 1 kHz).
+  float accel_noise_mps2 = 2.0F;
+  // Where the compensator's sign of v (and "v = 0") comes from: true, the observer's estimate with zero_band_mps;
+  // false, the count difference (velocity window and zero_band_counts, as with encoder_difference).
+  bool sign_from_observer = true;
+  float zero_band_mps = 2.5e-4F;  // with sign_from_observer: |v_hat| <= this means v = 0; m/s, in [0, 1e6]
 };
 
 // The nominal plant J*dv/dt = Kt*u_n - B*v that the stability certificate is computed for (docs/stability.md).
@@ -53,6 +68,7 @@ struct AxisParams {
   control::CompensatorParams<float> compensator{};
   VelocitySource velocity_source = VelocitySource::encoder_difference;
   control::VelocityEstimatorConfig velocity{};
+  VelocityObserverParams observer{};
   float velocity_zero_band_mps = 0.0F;  // with VelocitySource::drive: |v| <= band means v = 0
   float u_zero_band = 0.0F;             // |u| <= band means u = 0 (controller units)
   // Sampled-data target band: with |e| <= target_band_counts the compensator sees u = 0 (0: off). The PD term is
@@ -92,6 +108,9 @@ enum class ParamError : std::uint8_t {
       19,           // following_error_limit_counts outside [0, 1e9] or following_error_time_ms outside [0, 60000]
   stall_time = 20,  // stall_time_ms outside [0, 60000]
   encoder_glitch_limit = 21,  // max_counts_per_tick outside [0, 1e9]
+  velocity_observer = 22,     // observer.accel_noise_mps2 not finite or outside (0, 1e6], observer.zero_band_mps
+                              // outside [0, 1e6], or (with the observer selected) the tracking index outside
+                              // [1e-4, 1e3]
 };
 
 const char* to_string(ParamError e) noexcept;

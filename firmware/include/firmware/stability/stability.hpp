@@ -4,10 +4,10 @@
 // - continuous time (the paper, Sec. 3.2 and Appendix): G(s) = Kt*(Kd*s + Kp)/(s*(J*s + B)) stays outside the
 //   circle-criterion disk of the sector [1, inf) when Eq. (7) holds: (J*Kp - B*Kd)/(Kt*Kd^2) <= 1;
 // - sampled at the control rate (what the firmware runs): the plant J*dv/dt = Kt*u_n - B*v under zero-order hold,
-//   the velocity estimate (backward difference over N ticks, or the drive's velocity), the PD u = -Kp*y - Kd*v_hat
-//   and d ticks of delay. Reported: stability at k = 1 (Schur-Cohn test of the characteristic polynomial), the
-//   largest gain k_limit keeping it stable (Nyquist crossings of the negative real axis), and the largest k2 for
-//   which the discrete circle criterion certifies the sector [1, k2].
+//   the velocity estimate (backward difference over N ticks, the velocity observer, or the drive's velocity), the PD u
+//   = -Kp*y - Kd*v_hat and d ticks of delay. Reported: stability at k = 1 (Schur-Cohn test of the characteristic
+//   polynomial), the largest gain k_limit keeping it stable (Nyquist crossings of the negative real axis), and the
+//   largest k2 for which the discrete circle criterion certifies the sector [1, k2].
 //
 // Firmware rules: no heap, no exceptions, no I/O, bounded work (fixed frequency grid, fixed iteration counts).
 // Double precision, kept inside this library; it runs at configure time, never in the tick.
@@ -31,7 +31,12 @@ struct LoopModel {
   double control_rate_hz = 1000.0;
   int velocity_window = 1;         // N: v_hat_k = (y_k - y_{k-N}) / (N*T)
   bool measured_velocity = false;  // true: v_hat_k = v(t_k), the drive's velocity (VelocitySource::drive); N unused
-  int delay_ticks = 0;             // d: the command of tick k acts over [t_{k+d}, t_{k+d+1})
+  // true: the velocity observer (VelocitySource::observer, control/velocity_observer.hpp), N unused:
+  // V_hat(z) = beta*z*(z - 1)/(T*(z^2 - (2 - alpha - beta)*z + 1 - alpha)) * Y(z); alpha in (0, 1], beta in (0, 2)
+  bool observer = false;
+  double observer_alpha = 1.0;
+  double observer_beta = 1.0;
+  int delay_ticks = 0;  // d: the command of tick k acts over [t_{k+d}, t_{k+d+1})
 };
 
 LoopModel loop_model(const axis::AxisParams& p) noexcept;
