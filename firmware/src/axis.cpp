@@ -305,16 +305,22 @@ void BasicAxis<N>::tick() noexcept {
   }
   if (glitch) observer_.reset();  // disabled or enabling: a re-based count starts the observer afresh
 
-  // Velocity estimate (tracked also while disabled, so enabling starts from a true estimate), in counts per window.
-  const control::CountVelocity cv = estimator_.update(fb.position_counts);
-  V velocity = N::from_counts(cv.delta_counts);
-  int v_sign = cv.sign;
+  // Velocity estimate (tracked also while disabled, so enabling starts from a true estimate), in counts per window
+  // (per tick with the observer). With the observer and its own sign, the count difference is not run at all.
+  V velocity;
+  int v_sign;
   if (use_observer_) {
-    velocity = observer_.update(fb.position_counts);  // counts per tick
-    if (observer_sign_) v_sign = control::sign_with_band(velocity, observer_zero_band_, observer_neg_zero_band_);
-  } else if (params_.velocity_source == VelocitySource::drive && fb.velocity_valid) {
-    velocity = N::value(fb.velocity_mps / cpw_to_mps_);
-    v_sign = control::sign_with_band(fb.velocity_mps, params_.velocity_zero_band_mps);
+    velocity = observer_.update(fb.position_counts);
+    v_sign = observer_sign_ ? control::sign_with_band(velocity, observer_zero_band_, observer_neg_zero_band_)
+                            : estimator_.update(fb.position_counts).sign;
+  } else {
+    const control::CountVelocity cv = estimator_.update(fb.position_counts);
+    velocity = N::from_counts(cv.delta_counts);
+    v_sign = cv.sign;
+    if (params_.velocity_source == VelocitySource::drive && fb.velocity_valid) {
+      velocity = N::value(fb.velocity_mps / cpw_to_mps_);
+      v_sign = control::sign_with_band(fb.velocity_mps, params_.velocity_zero_band_mps);
+    }
   }
   telemetry_.velocity_mps = N::to_float(velocity) * cpw_to_mps_;
   telemetry_.v_sign = v_sign;

@@ -123,6 +123,21 @@ constexpr Torque add_clamped(Torque a, Torque b, Torque lo, Torque hi) noexcept 
   return Torque::from_raw(static_cast<std::int32_t>(sum < lo.raw() ? lo.raw() : capped));
 }
 
+// The velocity observer's steps (velocity_observer.hpp), each with a single saturation of the exact result: the
+// innovation counts - e - v (|counts| < 2^31, so the sum is exact in 64 bits), e' = g*r - r and v' = v + g*r.
+constexpr Torque innovation(std::int32_t counts, Torque e, Torque v) noexcept {
+  return Torque::from_raw(
+      Torque::saturate(static_cast<std::int64_t>(counts) * (std::int64_t{1} << Torque::kFracBits) - e.raw() - v.raw()));
+}
+constexpr Torque mul_minus_self(Gain g, Torque r) noexcept {
+  const std::int64_t p = Torque::round_shift(static_cast<std::int64_t>(g.raw()) * r.raw(), Gain::kFracBits);
+  return Torque::from_raw(Torque::saturate(p - r.raw()));
+}
+constexpr Torque add_mul(Torque a, Gain g, Torque r) noexcept {
+  const std::int64_t p = Torque::round_shift(static_cast<std::int64_t>(g.raw()) * r.raw(), Gain::kFracBits);
+  return Torque::from_raw(Torque::saturate(a.raw() + p));
+}
+
 // The same operations in float, so that the laws are written once for both.
 constexpr float mul_sub(float kp, std::int32_t counts, float kd, float x) noexcept {
   return kp * static_cast<float>(counts) - kd * x;
@@ -135,6 +150,11 @@ constexpr float add_clamped(float a, float b, float lo, float hi) noexcept {
   if (sum > hi) return hi;
   return sum;
 }
+constexpr float innovation(std::int32_t counts, float e, float v) noexcept {
+  return static_cast<float>(counts) - e - v;
+}
+constexpr float mul_minus_self(float g, float r) noexcept { return g * r - r; }
+constexpr float add_mul(float a, float g, float r) noexcept { return a + g * r; }
 constexpr float add_capped(float a, float b, float cap) noexcept {
   const float sum = a + b;
   return sum > cap ? cap : sum;

@@ -68,16 +68,15 @@ class VelocityObserver {
       v_ = V(0);
       primed_ = true;
     }
-    // The count change in 64 bits, saturated to 32 (a wrap of the count near its ends must not overflow); N's
-    // conversion saturates it again to its range (fixed: +-32767 counts per tick, 33 m/s at 1 um/count and 1 kHz).
-    std::int64_t d = static_cast<std::int64_t>(counts) - last_;
-    if (d > INT32_MAX) d = INT32_MAX;
-    if (d < INT32_MIN) d = INT32_MIN;
+    // The count change modulo 2^32: the true change for any jump below 2^31 counts (a wrapping count included;
+    // larger jumps are the encoder-glitch fault's), in 32 bits. N saturates it to its range (fixed: +-32767 counts
+    // per tick, 33 m/s at 1 um/count and 1 kHz).
+    const auto d = static_cast<std::int32_t>(static_cast<std::uint32_t>(counts) - static_cast<std::uint32_t>(last_));
     last_ = counts;
-    // Innovation y_k - (x_position + v) with x_position = y_{k-1} + e: r = dy - e - v.
-    const V r = N::from_counts(static_cast<std::int32_t>(d)) - e_ - v_;
-    e_ = mul(alpha_, r) - r;  // x_position + v + alpha*r - y_k
-    v_ = v_ + mul(beta_, r);
+    // Innovation y_k - (x_position + v) with x_position = y_{k-1} + e: r = dy - e - v (one saturation in fixed).
+    const V r = innovation(d, e_, v_);
+    e_ = mul_minus_self(alpha_, r);  // x_position + v + alpha*r - y_k = (alpha - 1)*r
+    v_ = add_mul(v_, beta_, r);
     return v_;
   }
   [[nodiscard]] V velocity() const noexcept { return v_; }
