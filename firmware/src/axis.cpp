@@ -145,6 +145,8 @@ void BasicAxis<N>::apply(const Prepared& c) noexcept {
   observer_.configure(c.observer_alpha, c.observer_beta);
   use_observer_ = c.params.velocity_source == VelocitySource::observer;
   observer_sign_ = use_observer_ && c.params.observer.sign_from_observer;
+  // The count difference over one tick is the observer's count change: its sign needs no estimator of its own.
+  observer_delta_sign_ = use_observer_ && !observer_sign_ && c.params.velocity.window_ticks == 1;
   observer_zero_band_ = c.observer_zero_band;
   observer_neg_zero_band_ = c.observer_neg_zero_band;
 }
@@ -306,13 +308,18 @@ void BasicAxis<N>::tick() noexcept {
   if (glitch) observer_.reset();  // disabled or enabling: a re-based count starts the observer afresh
 
   // Velocity estimate (tracked also while disabled, so enabling starts from a true estimate), in counts per window
-  // (per tick with the observer). With the observer and its own sign, the count difference is not run at all.
+  // (per tick with the observer). With the observer the count difference runs only for a sign over a longer window.
   V velocity;
   int v_sign;
   if (use_observer_) {
     velocity = observer_.update(fb.position_counts);
-    v_sign = observer_sign_ ? control::sign_with_band(velocity, observer_zero_band_, observer_neg_zero_band_)
-                            : estimator_.update(fb.position_counts).sign;
+    if (observer_sign_) {
+      v_sign = control::sign_with_band(velocity, observer_zero_band_, observer_neg_zero_band_);
+    } else if (observer_delta_sign_) {
+      v_sign = control::sign_with_band<std::int32_t>(observer_.delta_counts(), params_.velocity.zero_band_counts);
+    } else {
+      v_sign = estimator_.update(fb.position_counts).sign;
+    }
   } else {
     const control::CountVelocity cv = estimator_.update(fb.position_counts);
     velocity = N::from_counts(cv.delta_counts);

@@ -78,6 +78,7 @@ TEST_CASE("observer: alpha = beta = 1 is the one-tick count difference", "[obser
   std::int32_t prev = counts[0];
   for (std::int32_t c : counts) {
     CHECK(o.update(c) == static_cast<float>(c - prev));
+    CHECK(o.delta_counts() == c - prev);  // the one-tick count difference (the sign variant A uses it)
     prev = c;
   }
 }

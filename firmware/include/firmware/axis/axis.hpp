@@ -161,9 +161,10 @@ class BasicAxis {
   float cpw_to_mps_ = 0.0F;  // one count per velocity window (per tick with the observer), in m/s
   control::VelocityEstimator estimator_{};
   control::VelocityObserver<N> observer_{};
-  bool use_observer_ = false;   // VelocitySource::observer
-  bool observer_sign_ = false;  // ... with sign_from_observer
-  V observer_zero_band_{};      // counts per tick
+  bool use_observer_ = false;         // VelocitySource::observer
+  bool observer_sign_ = false;        // ... with sign_from_observer
+  bool observer_delta_sign_ = false;  // ... without it, at window 1: the sign of the observer's own count change
+  V observer_zero_band_{};            // counts per tick
   V observer_neg_zero_band_{};
   control::Compensator<N> compensator_{};
   Identifier identifier_{};

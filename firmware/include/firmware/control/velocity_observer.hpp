@@ -73,6 +73,7 @@ class VelocityObserver {
     // per tick, 33 m/s at 1 um/count and 1 kHz).
     const auto d = static_cast<std::int32_t>(static_cast<std::uint32_t>(counts) - static_cast<std::uint32_t>(last_));
     last_ = counts;
+    delta_ = d;
     // Innovation y_k - (x_position + v) with x_position = y_{k-1} + e: r = dy - e - v (one saturation in fixed).
     const V r = innovation(d, e_, v_);
     e_ = mul_minus_self(alpha_, r);  // x_position + v + alpha*r - y_k = (alpha - 1)*r
@@ -80,6 +81,8 @@ class VelocityObserver {
     return v_;
   }
   [[nodiscard]] V velocity() const noexcept { return v_; }
+  // The count change of the last update (0 on the first): the one-tick count difference, for its sign.
+  [[nodiscard]] std::int32_t delta_counts() const noexcept { return delta_; }
 
  private:
   G alpha_{};
@@ -87,6 +90,7 @@ class VelocityObserver {
   V e_{};  // position estimate minus the last count [counts]
   V v_{};  // velocity estimate [counts per tick]
   std::int32_t last_ = 0;
+  std::int32_t delta_ = 0;
   bool primed_ = false;
 };
 
