@@ -315,10 +315,13 @@ void BasicAxis<N>::tick() noexcept {
     velocity = observer_.update(fb.position_counts);
     if (observer_sign_) {
       v_sign = control::sign_with_band(velocity, observer_zero_band_, observer_neg_zero_band_);
-    } else if (observer_delta_sign_) {
-      v_sign = control::sign_with_band<std::int32_t>(observer_.delta_counts(), params_.velocity.zero_band_counts);
     } else {
-      v_sign = estimator_.update(fb.position_counts).sign;
+      // The count difference's sign, and its "v = 0" is a zero velocity for the PD too, as the count difference's
+      // own estimate is: the observer's decaying tail after a stop does not reach the law while stuck.
+      v_sign = observer_delta_sign_
+                   ? control::sign_with_band<std::int32_t>(observer_.delta_counts(), params_.velocity.zero_band_counts)
+                   : estimator_.update(fb.position_counts).sign;
+      if (v_sign == 0) velocity = V(0);
     }
   } else {
     const control::CountVelocity cv = estimator_.update(fb.position_counts);

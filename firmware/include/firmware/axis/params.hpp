@@ -23,10 +23,11 @@ struct VelocityObserverParams {
   // (0, 1e6], and (with VelocitySource::observer) giving a tracking index sigma_a*T^2/(metres_per_count*sqrt(1/12))
   // in [1e-4, 1e3]. Larger: a faster, noisier estimate; smaller: smoother, with more lag (the certificate refuses
   // the paper's loop below about 0.1 m/s^2 at 1 um/count and 1 kHz).
-  float accel_noise_mps2 = 2.0F;
-  // Where the compensator's sign of v (and "v = 0") comes from: true, the observer's estimate with zero_band_mps;
-  // false, the count difference (velocity window and zero_band_counts, as with encoder_difference).
-  bool sign_from_observer = true;
+  float accel_noise_mps2 = 1.5F;
+  // Where the compensator's sign of v (and "v = 0") comes from: false (shipped), the count difference (velocity
+  // window and zero_band_counts, as with encoder_difference), whose "v = 0" also sets the PD's velocity to 0 (the
+  // observer's estimate is used only while the count moves); true, the observer's estimate with zero_band_mps.
+  bool sign_from_observer = false;
   float zero_band_mps = 2.5e-4F;  // with sign_from_observer: |v_hat| <= this means v = 0; m/s, in [0, 1e6]
 };
 
