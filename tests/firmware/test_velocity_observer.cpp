@@ -7,6 +7,7 @@
 #include <limits>
 #include <string>
 
+#include "firmware/axis/axis.hpp"
 #include "firmware/axis/params.hpp"
 #include "firmware/control/numeric.hpp"
 #include "firmware/control/velocity_observer.hpp"
@@ -161,4 +162,56 @@ TEST_CASE("observer: the parameters' validation", "[observer][params]") {
   CHECK(static_cast<int>(ParamError::velocity_observer) == 22);
   CHECK(static_cast<int>(VelocitySource::observer) == 2);
   CHECK(std::string(to_string(ParamError::velocity_observer)).find("observer") != std::string::npos);
+}
+
+namespace {
+
+// A drive that reports the counts it is given, and keeps the last command.
+struct ScriptedDrive final : hal::Drive {
+  std::int32_t counts = 0;
+  float command = 0.0F;
+  hal::Feedback read_feedback() noexcept override {
+    hal::Feedback fb;
+    fb.valid = true;
+    fb.position_counts = counts;
+    return fb;
+  }
+  void command_torque(float c) noexcept override { command = c; }
+};
+
+}  // namespace
+
+TEST_CASE("observer in the axis: with the count difference's sign its v = 0 is a zero velocity for the PD too",
+          "[observer][axis]") {
+  for (bool own_sign : {false, true}) {
+    ScriptedDrive drive;
+    firmware::axis::BasicAxis<FloatNumeric> axis(drive);
+    AxisParams p;
+    p.velocity_source = VelocitySource::observer;
+    p.observer.sign_from_observer = own_sign;
+    REQUIRE(axis.configure(p) == ParamError::ok);
+    REQUIRE(axis.enable());
+    axis.set_target_counts(0);
+    // 50 ticks at 3 counts per tick, then the count stands still.
+    for (int k = 0; k < 50; ++k) {
+      drive.counts = 3 * k;
+      axis.tick();
+    }
+    CHECK(axis.telemetry().velocity_mps == Approx(3e-3).epsilon(1e-3));  // 3 counts/tick = 3 mm/s
+    CHECK(axis.telemetry().v_sign == 1);
+    axis.tick();  // the first tick without a count change
+    INFO("own sign " << own_sign << ": v " << axis.telemetry().velocity_mps << " m/s, sign "
+                     << axis.telemetry().v_sign);
+    if (own_sign) {
+      // The observer's estimate is not 0 when the count stops: at the shipped tuning (beta = 1.19 > 1) it swings
+      // past zero at once, to -0.57 mm/s, outside the 0.25 mm/s band: the sign flips (docs/compensation.md, B).
+      CHECK(axis.telemetry().velocity_mps < -2.5e-4F);
+      CHECK(axis.telemetry().v_sign == -1);
+    } else {
+      CHECK(axis.telemetry().velocity_mps == 0.0F);
+      CHECK(axis.telemetry().v_sign == 0);
+      // The PD is Kp*e alone, as with the count difference: e = -147 counts.
+      CHECK(axis.telemetry().law.u == Approx(-147.0 * 2.825e4 * 1e-6).epsilon(1e-5));
+    }
+  }
 }
