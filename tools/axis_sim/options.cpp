@@ -191,8 +191,8 @@ const std::vector<Param>& table() {
           "index sigma_a/(rate^2*resolution)*sqrt(12) must be in [1e-4, 1e3])",
           {&SimConfig::observer_accel_noise_mps2}),
       integer("observer-sign", "0|1",
-              "observer: 0 the compensator's v sign from the count difference (window, zero band), 1 from the "
-              "observer's estimate with --observer-zero-band",
+              "observer: 0 the compensator's v sign from the count difference (window, zero band), whose v = 0 "
+              "also zeroes the PD's velocity; 1 from the observer's estimate with --observer-zero-band",
               &SimConfig::observer_sign),
       num("observer-zero-band", "m/s", "observer with --observer-sign 1: |v_hat| at most this means v = 0",
           {&SimConfig::observer_zero_band_mps}),

@@ -11,6 +11,9 @@
 namespace axis_sim {
 
 inline constexpr firmware::control::CompensatorParams<float> kFirmwareDefaults{};
+// The firmware's observer zero band as written (its float default printed as a double would show float's rounding).
+inline constexpr double kObserverZeroBandMps = 2.5e-4;
+static_assert(static_cast<float>(kObserverZeroBandMps) == firmware::axis::VelocityObserverParams{}.zero_band_mps);
 
 struct SimConfig {
   sim_hal::PlantParams plant{};
@@ -52,9 +55,10 @@ struct SimConfig {
   // observer (the firmware's velocity observer on the count, tuned by observer_accel_noise_mps2).
   std::string velocity_source = "encoder";
   double observer_accel_noise_mps2 = firmware::axis::VelocityObserverParams{}.accel_noise_mps2;
-  // 1: the compensator's v sign from the observer (with observer_zero_band_mps), 0: from the count difference
+  // 1: the compensator's v sign from the observer (with observer_zero_band_mps), 0: from the count difference, whose
+  // v = 0 also zeroes the PD's velocity (firmware::axis::VelocityObserverParams)
   int observer_sign = firmware::axis::VelocityObserverParams{}.sign_from_observer ? 1 : 0;
-  double observer_zero_band_mps = firmware::axis::VelocityObserverParams{}.zero_band_mps;
+  double observer_zero_band_mps = kObserverZeroBandMps;
   int velocity_window_ticks = 1;
   int velocity_zero_band_counts = 0;
   double u_zero_band = 0.0;
