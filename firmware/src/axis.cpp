@@ -58,13 +58,18 @@ BasicAxis<N>::BasicAxis(hal::Drive& drive) noexcept : drive_(drive) {
 
 namespace {
 
+// The law's velocity unit in ticks: counts per velocity window, or counts per tick with the observer.
+float velocity_unit_ticks(const AxisParams& p) noexcept {
+  return p.velocity_source == VelocitySource::observer ? 1.0F : static_cast<float>(p.velocity.window_ticks);
+}
+
 // The fixed-point formats' ranges (fixed.hpp): gains in Q7.24, forces in Q15.16. float has no such limit.
 template <typename N>
 bool fits_number_type(const AxisParams& p) noexcept {
   if constexpr (std::is_same_v<N, control::FloatNumeric>) {
     return true;
   } else {
-    const float window = static_cast<float>(p.velocity.window_ticks);
+    const float window = velocity_unit_ticks(p);
     const float kp = p.gains.kp * p.metres_per_count;
     const float kd = p.gains.kd * p.metres_per_count * p.control_rate_hz / window;
     const auto& c = p.compensator;
@@ -93,7 +98,7 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   if (!fits_number_type<N>(p)) return ParamError::fixed_range;
   out.params = p;
   // The law in counts and counts per velocity window (control_law.hpp): scale the SI gains once, here.
-  const float window = static_cast<float>(p.velocity.window_ticks);
+  const float window = velocity_unit_ticks(p);
   out.law.kp_per_count = N::gain(p.gains.kp * p.metres_per_count);
   out.law.kd_per_cpw = N::gain(p.gains.kd * p.metres_per_count * p.control_rate_hz / window);
   out.law.target_band_counts = p.target_band_counts;
@@ -108,6 +113,16 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   const float mpc_over_kt = p.metres_per_count / p.plant.Kt;
   out.coulomb.configure(p.plant.B_Nspm * mpc_over_kt * p.control_rate_hz,
                         0.5F * p.plant.J_kg * mpc_over_kt * p.control_rate_hz * p.control_rate_hz, backend_delay);
+  if (p.velocity_source == VelocitySource::observer) {
+    // validate() has checked that the gain exists (tracking index in range, the doubling converged).
+    const control::ObserverGains g = control::observer_gains(
+        control::tracking_index(static_cast<double>(p.observer.accel_noise_mps2),
+                                static_cast<double>(p.metres_per_count), static_cast<double>(p.control_rate_hz)));
+    out.observer_alpha = N::gain(static_cast<float>(g.alpha));
+    out.observer_beta = N::gain(static_cast<float>(g.beta));
+    out.observer_zero_band = N::value(p.observer.zero_band_mps / out.cpw_to_mps);
+    out.observer_neg_zero_band = N::value(-p.observer.zero_band_mps / out.cpw_to_mps);
+  }
   // The fault times in whole ticks, never shorter than asked.
   const auto ticks_of = [&p](std::int32_t ms) {
     return static_cast<std::int32_t>(std::ceil(static_cast<float>(ms) * p.control_rate_hz / 1000.0F));
@@ -133,6 +148,13 @@ void BasicAxis<N>::apply(const Prepared& c) noexcept {
   following_error_ = {};
   stall_ = {};
   estimator_.configure(c.params.velocity);
+  observer_.configure(c.observer_alpha, c.observer_beta);
+  use_observer_ = c.params.velocity_source == VelocitySource::observer;
+  observer_sign_ = use_observer_ && c.params.observer.sign_from_observer;
+  // The count difference over one tick is the observer's count change: its sign needs no estimator of its own.
+  observer_delta_sign_ = use_observer_ && !observer_sign_ && c.params.velocity.window_ticks == 1;
+  observer_zero_band_ = c.observer_zero_band;
+  observer_neg_zero_band_ = c.observer_neg_zero_band;
 }
 
 template <typename N>
@@ -203,6 +225,7 @@ void BasicAxis<N>::clear_fault() noexcept {
   fault_ = Fault::none;
   state_ = AxisState::disabled;
   estimator_.reset();
+  observer_.reset();
   have_last_position_ = false;  // a glitch that faulted the axis is not compared against again
   drive_.reset_fault();
 }
@@ -255,6 +278,7 @@ void BasicAxis<N>::tick() noexcept {
   if (!fb.valid && booting) {
     drive_.command_torque(0.0F);
     estimator_.reset();
+    observer_.reset();
     have_last_position_ = false;
     telemetry_.law = {};
     return;
@@ -263,6 +287,7 @@ void BasicAxis<N>::tick() noexcept {
     if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::feedback_invalid);
     enter_fault(Fault::feedback_invalid);
     estimator_.reset();
+    observer_.reset();
     have_last_position_ = false;
     telemetry_.law = {};
     return;
@@ -284,17 +309,36 @@ void BasicAxis<N>::tick() noexcept {
     if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::axis_fault);
     enter_fault(Fault::encoder_glitch);
     estimator_.reset();
+    observer_.reset();
     telemetry_.law = {};
     return;
   }
+  if (glitch) observer_.reset();  // disabled or enabling: a re-based count starts the observer afresh
 
-  // Velocity estimate (tracked also while disabled, so enabling starts from a true estimate), in counts per window.
-  const control::CountVelocity cv = estimator_.update(fb.position_counts);
-  V velocity = N::from_counts(cv.delta_counts);
-  int v_sign = cv.sign;
-  if (params_.velocity_source == VelocitySource::drive && fb.velocity_valid) {
-    velocity = N::value(fb.velocity_mps / cpw_to_mps_);
-    v_sign = control::sign_with_band(fb.velocity_mps, params_.velocity_zero_band_mps);
+  // Velocity estimate (tracked also while disabled, so enabling starts from a true estimate), in counts per window
+  // (per tick with the observer). With the observer the count difference runs only for a sign over a longer window.
+  V velocity;
+  int v_sign;
+  if (use_observer_) {
+    velocity = observer_.update(fb.position_counts);
+    if (observer_sign_) {
+      v_sign = control::sign_with_band(velocity, observer_zero_band_, observer_neg_zero_band_);
+    } else {
+      // The count difference's sign, and its "v = 0" is a zero velocity for the PD too, as the count difference's
+      // own estimate is: the observer's decaying tail after a stop does not reach the law while stuck.
+      v_sign = observer_delta_sign_
+                   ? control::sign_with_band<std::int32_t>(observer_.delta_counts(), params_.velocity.zero_band_counts)
+                   : estimator_.update(fb.position_counts).sign;
+      if (v_sign == 0) velocity = V(0);
+    }
+  } else {
+    const control::CountVelocity cv = estimator_.update(fb.position_counts);
+    velocity = N::from_counts(cv.delta_counts);
+    v_sign = cv.sign;
+    if (params_.velocity_source == VelocitySource::drive && fb.velocity_valid) {
+      velocity = N::value(fb.velocity_mps / cpw_to_mps_);
+      v_sign = control::sign_with_band(fb.velocity_mps, params_.velocity_zero_band_mps);
+    }
   }
   telemetry_.velocity_mps = N::to_float(velocity) * cpw_to_mps_;
   telemetry_.v_sign = v_sign;

@@ -11,6 +11,7 @@
 #include "firmware/control/coulomb_estimator.hpp"
 #include "firmware/control/numeric.hpp"
 #include "firmware/control/velocity_estimator.hpp"
+#include "firmware/control/velocity_observer.hpp"
 #include "hal/drive.hpp"
 
 namespace firmware::axis {
@@ -84,8 +85,13 @@ template <typename N>
 struct PreparedConfig {
   AxisParams params{};
   LawConfig<N> law{};
-  float cpw_to_mps = 0.0F;  // one count per velocity window, in m/s
+  float cpw_to_mps = 0.0F;  // one count per velocity window (per tick with the observer), in m/s
   control::Compensator<N> compensator{};
+  // VelocitySource::observer: its gains, and the zero band of its estimate (sign_from_observer) in counts per tick.
+  typename N::Gain observer_alpha{};
+  typename N::Gain observer_beta{};
+  typename N::Value observer_zero_band{};
+  typename N::Value observer_neg_zero_band{};
   control::CoulombEstimator coulomb{};  // run by the tick when compensator.coulomb_online()
   bool delayed = false;                 // the tick runs control_law_delayed (proposed-sampled at d >= 1)
   FaultTicks faults{};
@@ -156,8 +162,14 @@ class BasicAxis {
   hal::Drive& drive_;
   AxisParams params_{};
   LawConfig<N> law_{};
-  float cpw_to_mps_ = 0.0F;  // one count per velocity window, in m/s
+  float cpw_to_mps_ = 0.0F;  // one count per velocity window (per tick with the observer), in m/s
   control::VelocityEstimator estimator_{};
+  control::VelocityObserver<N> observer_{};
+  bool use_observer_ = false;         // VelocitySource::observer
+  bool observer_sign_ = false;        // ... with sign_from_observer
+  bool observer_delta_sign_ = false;  // ... without it, at window 1: the sign of the observer's own count change
+  V observer_zero_band_{};            // counts per tick
+  V observer_neg_zero_band_{};
   control::Compensator<N> compensator_{};
   control::CoulombEstimator coulomb_{};
   bool coulomb_online_ = false;  // reset on enable and on a fault: a slide measured across an open loop is not one
