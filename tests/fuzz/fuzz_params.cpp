@@ -4,6 +4,7 @@
 // within the torque limit. Each field is either the shipped value or raw input, so that accepted sets are common.
 #include <cmath>
 #include <cstdint>
+#include <string_view>
 #include <type_traits>
 
 #include "firmware/axis/axis.hpp"
@@ -91,6 +92,15 @@ axis::AxisParams params_from(fuzz::Reader& in) {
   p.stability.check = (mask >> 61 & 1U) == 0;
   p.stability.delay_ticks = fill.i(p.stability.delay_ticks);
   p.stability.min_k2 = fill.f(p.stability.min_k2);
+  // Appended (9/10), so that the corpus's earlier inputs keep their meaning: the break-away ceiling, the on-line
+  // Coulomb bound and the velocity observer.
+  c.breakaway_ceiling_ratio = fill.f(c.breakaway_ceiling_ratio);
+  if ((mask >> 60 & 1U) != 0) c.coulomb_online = !c.coulomb_online;
+  c.coulomb_margin_N = fill.f(c.coulomb_margin_N);
+  c.coulomb_rise_N = fill.f(c.coulomb_rise_N);
+  p.observer.accel_noise_mps2 = fill.f(p.observer.accel_noise_mps2);
+  if ((mask >> 59 & 1U) != 0) p.observer.sign_from_observer = !p.observer.sign_from_observer;
+  p.observer.zero_band_mps = fill.f(p.observer.zero_band_mps);
   return p;
 }
 
@@ -159,7 +169,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::Reader in(data, size);
   const axis::AxisParams p = params_from(in);
   const axis::ParamError e = axis::validate(p);
-  FUZZ_CHECK(static_cast<std::uint8_t>(e) <= static_cast<std::uint8_t>(axis::ParamError::sector_too_small));
+  // A named error: every value validate() returns has its own text (the wire contract lists them).
+  FUZZ_CHECK(std::string_view(axis::to_string(e)) != "unknown error");
   if ((in.u8() & 1U) == 0) {
     run<control::FloatNumeric>(p, e, in);
   } else {
