@@ -15,9 +15,8 @@
 // f_u <= F(v) at the speeds of the motion (docs/compensation.md).
 //
 // A slide ends at the first tick that does not move its way (a rest or a reversal); one with b - a below kMinTicks or
-// above kMaxTicks is discarded. Bounded work per tick,
-// no heap. In float in both numeric variants: it reads the command as the drive gets it (hal::Drive takes a float),
-// after the law.
+// above kMaxTicks is discarded. Bounded work per tick, no heap. In float in both numeric variants: it reads the
+// command as the drive gets it (hal::Drive takes a float), after the law.
 #pragma once
 
 #include <array>
@@ -35,8 +34,9 @@ struct CoulombEstimate {
 class CoulombEstimator {
  public:
   static constexpr std::int32_t kMinTicks = 5;
-  static constexpr std::int32_t kMaxTicks = 20000;  // 20 s at 1 kHz: the sum stays far inside float's and int64's range
-  static constexpr int kMaxDelay = 8;               // StabilitySettings::kMaxDelayTicks
+  // 20 s at 1 kHz: the float sum's rounding stays below 0.01 N of the mean (20000 terms of 24 bits).
+  static constexpr std::int32_t kMaxTicks = 20000;
+  static constexpr int kMaxDelay = 8;  // StabilitySettings::kMaxDelayTicks
 
   // kB_per_count: B * metres_per_count * rate (N per count); kJ_half: J * metres_per_count * rate^2 / 2 (N tick per
   // count); delay_ticks: d, 0..kMaxDelay.
