@@ -379,12 +379,11 @@ class Compensator {
     return coulomb_online_ && (kind_ == CompensatorKind::proposed || kind_ == CompensatorKind::proposed_sampled);
   }
 
-  // The on-line Coulomb bound (9/10): a slide in e.direction measured the mean sliding friction e.friction_N. Eq. (6)
-  // with it: f_u <= F - uncertainty - margin, in [0, configured f_u]; lowered at once, raised by at most the rise per
-  // slide. Rare (once per slide): float. Applies to proposed and proposed-sampled (their f_u); the conventional and
-  // Kubo estimates stay as configured.
+  // The on-line Coulomb bound (9/10): a slide in e.direction (+1 / -1) measured the mean sliding friction e.friction_N.
+  // Eq. (6) with it: f_u <= F - uncertainty - margin, in [0, configured f_u]; lowered at once, raised by at most the
+  // rise per slide. Rare (once per slide): float. Applies to proposed and proposed-sampled (their f_u); the
+  // conventional and Kubo estimates stay as configured.
   [[gnu::noinline]] constexpr void bound_fu(const CoulombEstimate& e) noexcept {
-    if (e.direction == 0) return;
     const int i = e.direction > 0 ? 1 : 0;
     estimate_[i] = e.friction_N;
     float fu = e.friction_N - e.uncertainty_N - coulomb_margin_N_;
