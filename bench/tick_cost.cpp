@@ -4,6 +4,7 @@
 // --toggle-collect='firmware::axis::Axis::tick()' build/host/bin/tick-cost`.
 // Without valgrind it prints nanoseconds per tick (host wall clock, indicative only).
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -86,12 +87,15 @@ int main(int argc, char** argv) {
   int coulomb = -1;  // -1: the firmware's default
   const char* source = "encoder";
   int observer_sign = firmware::axis::VelocityObserverParams{}.sign_from_observer ? 1 : 0;
+  bool table = false;
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--help")) {
       std::printf(
           "usage: tick-cost [--ticks N] [--compensator none|conventional|kubo|proposed|proposed-sampled]\n"
           "                 [--numeric float|fixed] [--law-only] [--delay D] [--coulomb-online 0|1]\n"
           "                 [--velocity-source encoder|observer] [--observer-sign 0|1 (default: shipped)]\n"
+          "                 [--friction-table 0|1]\n"
+          "--friction-table 0|1: 1 runs with a rippled friction table over the trace's travel (9/10).\n"
           "--law-only: PD plus compensator alone (law_step), without feedback, estimator and drive calls.\n"
           "--delay D: the loop's transport delay in ticks (default 0), as configured for the compensator (at D >= 1\n"
           "           proposed-sampled holds off over the delay and ramps at breakaway_ramp_delayed_Nps).\n"
@@ -110,6 +114,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[a], "--coulomb-online") && a + 1 < argc) coulomb = std::atoi(argv[++a]);
     if (!std::strcmp(argv[a], "--velocity-source") && a + 1 < argc) source = argv[++a];
     if (!std::strcmp(argv[a], "--observer-sign") && a + 1 < argc) observer_sign = std::atoi(argv[++a]);
+    if (!std::strcmp(argv[a], "--friction-table") && a + 1 < argc) table = std::atoi(argv[++a]) != 0;
   }
   firmware::axis::AxisParams p;
   if (coulomb >= 0) p.compensator.coulomb_online = coulomb != 0;
@@ -124,6 +129,19 @@ int main(int argc, char** argv) {
   p.compensator.kubo_threshold_mps = 1e-3F;
   p.compensator.fo_pos = p.compensator.fo_neg = 19.5F;
   p.compensator.fu_pos = p.compensator.fu_neg = 5.0F;
+  if (table) {  // a rippled table over the trace's travel (0..1000 counts): read again as the position moves
+    auto& t = p.friction_table;
+    t.enabled = true;
+    t.start_counts = -2000;
+    t.cell_counts = 500;
+    t.cells = 8;
+    for (int i = 0; i <= t.cells; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const float r = 1.0F + 0.2F * std::sin(0.8F * static_cast<float>(i));
+      t.fs_pos_N[k] = t.fs_neg_N[k] = 13.0F * r;
+      t.fc_pos_N[k] = t.fc_neg_N[k] = 10.0F * r;
+    }
+  }
   if (!std::strcmp(source, "observer")) {
     p.velocity_source = firmware::axis::VelocitySource::observer;
     p.observer.sign_from_observer = observer_sign != 0;
@@ -133,8 +151,9 @@ int main(int argc, char** argv) {
   const double ns = law_only ? (fixed ? run_law<FixedNumeric>(p, n, delay) : run_law<FloatNumeric>(p, n, delay))
                              : (fixed ? run<FixedNumeric>(p, n, delay) : run<FloatNumeric>(p, n, delay));
   if (ns < 0) return 1;
-  std::printf("tick-cost: compensator %s, numeric %s, delay %d, velocity %s%s, %ld ticks, %.1f ns/tick (checksum %g)\n",
-              kind, fixed ? "fixed" : "float", delay, source, observer_sign != 0 ? " (its sign)" : "", n, ns,
-              static_cast<double>(drive.sink));
+  std::printf(
+      "tick-cost: compensator %s, numeric %s, delay %d, velocity %s%s%s, %ld ticks, %.1f ns/tick (checksum %g)\n", kind,
+      fixed ? "fixed" : "float", delay, source, observer_sign != 0 ? " (its sign)" : "",
+      table ? ", friction table" : "", n, ns, static_cast<double>(drive.sink));
   return 0;
 }

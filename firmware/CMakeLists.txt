@@ -2,6 +2,8 @@
 add_library(axis_firmware STATIC
   src/axis.cpp
   src/axis_node.cpp
+  src/friction_map.cpp
+  src/friction_table.cpp
   src/handoff.cpp
   src/ident_regression.cpp
   src/resonance_probe.cpp

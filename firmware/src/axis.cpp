@@ -79,6 +79,16 @@ bool fits_number_type(const AxisParams& p) noexcept {
                     c.breakaway_ceiling_ratio * c.fo_neg}) {
       if (f > largest_force) largest_force = f;
     }
+    const auto& t = p.friction_table;
+    if (t.enabled) {  // validated: cells in range. The table's f_o and the ramp's top above it must fit too.
+      for (int i = 0; i <= t.cells; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        for (float f : {t.fs_pos_N[k], t.fs_neg_N[k], t.fc_pos_N[k], t.fc_neg_N[k]}) {
+          const float top = (f + t.margin_N) * c.breakaway_ceiling_ratio;
+          if (top > largest_force) largest_force = top;
+        }
+      }
+    }
     return kp < 127.0F && kd < 127.0F && largest_force < 32000.0F;
   }
 }
@@ -107,7 +117,8 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   out.law.torque_limit = N::value(p.torque_limit);
   out.law.neg_torque_limit = N::value(-p.torque_limit);
   out.cpw_to_mps = p.metres_per_count * p.control_rate_hz / window;
-  out.compensator.configure(p.compensator, p.control_rate_hz, 1.0F / out.cpw_to_mps, p.stability.delay_ticks);
+  out.compensator.configure(p.compensator, p.control_rate_hz, 1.0F / out.cpw_to_mps, p.stability.delay_ticks,
+                            p.friction_table.enabled ? p.friction_table.margin_N : -1.0F, p.friction_table.fu_fraction);
   out.delayed = out.compensator.delayed();
   // The momentum balance of the on-line Coulomb estimate in command units (Kt = 1: N), with the backend's real delay.
   const float mpc_over_kt = p.metres_per_count / p.plant.Kt;
@@ -144,6 +155,9 @@ void BasicAxis<N>::apply(const Prepared& c) noexcept {
   coulomb_ = c.coulomb;
   coulomb_online_ = c.compensator.coulomb_online();
   delayed_ = c.delayed;
+  table_on_ = c.params.friction_table.enabled;
+  table_lo_ = std::numeric_limits<std::int32_t>::max();  // read at the first closed-loop tick
+  table_hi_ = std::numeric_limits<std::int32_t>::min();
   fault_ticks_ = c.faults;
   following_error_ = {};
   stall_ = {};
@@ -198,12 +212,40 @@ bool BasicAxis<N>::start_identification(const IdentificationConfig& cfg) noexcep
     identifier_.refuse(IdentAbort::drive_not_enabled);  // enable the axis first: the drive's power stage must be on
     return false;
   }
+  stop_identification(IdentAbort::commanded);
+  mapping_ = false;
   if (!identifier_.start(cfg, params_)) {
     if (state_ == AxisState::identifying) state_ = AxisState::disabled;
     return false;
   }
   state_ = AxisState::identifying;
   return true;
+}
+
+template <typename N>
+bool BasicAxis<N>::start_friction_map(const FrictionMapConfig& cfg) noexcept {
+  if (state_ == AxisState::fault) {
+    mapper_.refuse(IdentAbort::axis_fault);
+    return false;
+  }
+  if (drive_.status().state != hal::DriveState::enabled) {
+    mapper_.refuse(IdentAbort::drive_not_enabled);
+    return false;
+  }
+  stop_identification(IdentAbort::commanded);
+  if (!mapper_.start(cfg, params_, telemetry_.position_counts)) return false;
+  mapping_ = true;
+  state_ = AxisState::identifying;
+  return true;
+}
+
+template <typename N>
+void BasicAxis<N>::abort_running(IdentAbort reason) noexcept {
+  if (mapping_) {
+    mapper_.abort(reason);
+  } else {
+    identifier_.abort(reason);
+  }
 }
 
 template <typename N>
@@ -214,7 +256,7 @@ void BasicAxis<N>::abort_identification() noexcept {
 template <typename N>
 void BasicAxis<N>::stop_identification(IdentAbort reason) noexcept {
   if (state_ != AxisState::identifying) return;
-  identifier_.abort(reason);
+  abort_running(reason);
   state_ = AxisState::disabled;
   drive_.command_torque(0.0F);
 }
@@ -262,7 +304,7 @@ void BasicAxis<N>::tick() noexcept {
   telemetry_.tick++;
   if (state_ != AxisState::fault) telemetry_.drive = ds;
   if (ds.state == hal::DriveState::fault && state_ != AxisState::fault) {
-    if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::axis_fault);
+    if (state_ == AxisState::identifying) abort_running(IdentAbort::axis_fault);
     enter_fault(fault_of(ds.fault));
     telemetry_.law = {};
     if (fb.valid) telemetry_.position_counts = fb.position_counts;
@@ -284,7 +326,7 @@ void BasicAxis<N>::tick() noexcept {
     return;
   }
   if (!fb.valid) {
-    if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::feedback_invalid);
+    if (state_ == AxisState::identifying) abort_running(IdentAbort::feedback_invalid);
     enter_fault(Fault::feedback_invalid);
     estimator_.reset();
     observer_.reset();
@@ -306,7 +348,7 @@ void BasicAxis<N>::tick() noexcept {
   last_position_counts_ = fb.position_counts;
   have_last_position_ = true;
   if (glitch && (state_ == AxisState::enabled || state_ == AxisState::identifying)) {
-    if (state_ == AxisState::identifying) identifier_.abort(IdentAbort::axis_fault);
+    if (state_ == AxisState::identifying) abort_running(IdentAbort::axis_fault);
     enter_fault(Fault::encoder_glitch);
     estimator_.reset();
     observer_.reset();
@@ -350,11 +392,11 @@ void BasicAxis<N>::tick() noexcept {
   }
   if (state_ == AxisState::identifying) {
     // The identifier limits its command to min(its maximum, torque_limit) and checks it is finite.
-    const float c = identifier_.step(fb.position_counts);
+    const float c = mapping_ ? mapper_.step(fb.position_counts) : identifier_.step(fb.position_counts);
     telemetry_.target_counts = target_counts_;
     telemetry_.law = {};
     telemetry_.law.u_c = c;
-    if (!identifier_.running()) state_ = AxisState::disabled;  // done or aborted: c is 0
+    if (!(mapping_ ? mapper_.running() : identifier_.running())) state_ = AxisState::disabled;  // done or aborted: 0
     drive_.command_torque(c);
     return;
   }
@@ -412,6 +454,10 @@ void BasicAxis<N>::tick() noexcept {
     drive_.command_torque(telemetry_.law.u_c);
     // After the command: the on-line Coulomb bound (9/10) acts from the next tick on.
   };
+  // The friction table (9/10): read again once the position has left the window of the last reading.
+  if (table_on_ && (fb.position_counts < table_lo_ || fb.position_counts > table_hi_)) [[unlikely]] {
+    refresh_table(fb.position_counts);
+  }
   const auto e = static_cast<std::int32_t>(e64);
   if (delayed_) [[unlikely]] {
     command(control_law_delayed(law_, compensator_, e, velocity, v_sign));
@@ -422,8 +468,25 @@ void BasicAxis<N>::tick() noexcept {
   // tick that faulted instead reset the estimator (enter_fault): the sample it takes here only primes it again, and
   // enable() resets it once more.
   if (coulomb_online_ && coulomb_.update(telemetry_.position_counts, telemetry_.law.u_c)) [[unlikely]] {
-    compensator_.bound_fu(coulomb_.estimate());  // rare: once per slide, out of line
+    const control::CoulombEstimate& est = coulomb_.estimate();
+    // rare: once per slide, out of line. With the table, the bound scales its shape: its mean over the slide.
+    compensator_.bound_fu(
+        est,
+        table_on_ ? control::mean_fc(params_.friction_table, est.direction, est.from_counts, est.to_counts) : 0.0F);
   }
+}
+
+template <typename N>
+void BasicAxis<N>::refresh_table(std::int32_t position_counts) noexcept {
+  const auto& t = params_.friction_table;
+  compensator_.set_table(control::friction_at(t, position_counts));
+  const std::int32_t w = control::table_window_counts(t, position_counts, kTableTolerance_N);
+  const std::int64_t lo = std::int64_t{position_counts} - w;
+  const std::int64_t hi = std::int64_t{position_counts} + w;
+  table_lo_ = lo < std::numeric_limits<std::int32_t>::min() ? std::numeric_limits<std::int32_t>::min()
+                                                            : static_cast<std::int32_t>(lo);
+  table_hi_ = hi > std::numeric_limits<std::int32_t>::max() ? std::numeric_limits<std::int32_t>::max()
+                                                            : static_cast<std::int32_t>(hi);
 }
 
 // The two instantiations: the firmware image uses DefaultNumeric (build option AXIS_NUMERIC), axis-sim either.

@@ -315,3 +315,49 @@ TEST_CASE("node: a soft limit narrowed in the tick that defers a move clamps the
   }
   CHECK(rig.ax.telemetry().target_counts == 2725);
 }
+
+TEST_CASE("node: the friction table is written node by node over the protocol and enabled whole", "[node][table]") {
+  Rig rig;
+  // Each accepted write is handed to the tick: one tick after each keeps the node's queue from filling.
+  const auto set_i = [&](ParamId id, std::int32_t v) {
+    const Reply r = rig.request(protocol::encode_set_param(Rig::kNode, id, ParamValue::of_int(v)));
+    rig.ticks(1);
+    return r;
+  };
+  const auto set_f = [&](ParamId id, float v) {
+    const Reply r = rig.request(protocol::encode_set_param(Rig::kNode, id, ParamValue::of_float(v)));
+    rig.ticks(1);
+    return r;
+  };
+  REQUIRE(set_i(ParamId::friction_table_start_counts, -2000).kind == Reply::Kind::param_value);
+  REQUIRE(set_i(ParamId::friction_table_cell_counts, 1000).kind == Reply::Kind::param_value);
+  REQUIRE(set_i(ParamId::friction_table_cells, 4).kind == Reply::Kind::param_value);
+  constexpr std::int32_t kNodes = control::FrictionTableParams::kMaxNodes;
+  for (int q = 0; q < 4; ++q) {
+    for (int i = 0; i <= 4; ++i) {
+      REQUIRE(set_i(ParamId::friction_table_index, i + kNodes * q).kind == Reply::Kind::param_value);
+      const float v = (q < 2 ? 13.0F : 10.0F) + 0.1F * static_cast<float>(i);
+      const Reply r = set_f(ParamId::friction_table_value, v);
+      REQUIRE(r.kind == Reply::Kind::param_value);
+      CHECK(r.value.as_float() == v);
+    }
+  }
+  CHECK_FALSE(rig.node.config().axis.friction_table.enabled);  // written, not yet in force
+  REQUIRE(set_i(ParamId::friction_table_enabled, 1).kind == Reply::Kind::param_value);
+  rig.ticks(1);
+  const auto& t = rig.ax.params().friction_table;
+  CHECK(t.enabled);
+  CHECK(t.cells == 4);
+  CHECK(t.fs_neg_N[3] == 13.3F);
+  CHECK(t.fc_neg_N[4] == 10.4F);
+  REQUIRE(set_i(ParamId::friction_table_index, 2 * kNodes + 1).kind == Reply::Kind::param_value);
+  CHECK(rig.request(protocol::encode_get_param(Rig::kNode, ParamId::friction_table_value)).value.as_float() == 10.1F);
+  // A table whose end lies beyond the count range is refused whole (detail friction_table) and changes nothing.
+  const Reply bad = set_i(ParamId::friction_table_start_counts, 2147483647 - 100);
+  REQUIRE(bad.kind == Reply::Kind::error);
+  CHECK(bad.error == ErrorCode::rejected);
+  CHECK(bad.error_detail == static_cast<std::uint8_t>(axis::ParamError::friction_table));
+  CHECK(rig.node.config().axis.friction_table.start_counts == -2000);
+  // The selector is range-checked like any parameter.
+  CHECK(set_i(ParamId::friction_table_index, 4 * kNodes).error == ErrorCode::out_of_range);
+}

@@ -147,6 +147,14 @@ TEST_CASE("wire contract: parameter ids, names and types", "[wire]") {
       {ParamId::following_error_time_ms, 20, "following_error_time_ms", T::i32, false},
       {ParamId::stall_time_ms, 21, "stall_time_ms", T::i32, false},
       {ParamId::max_counts_per_tick, 22, "max_counts_per_tick", T::i32, false},
+      {ParamId::friction_table_enabled, 23, "friction_table_enabled", T::i32, false},
+      {ParamId::friction_table_start_counts, 24, "friction_table_start_counts", T::i32, false},
+      {ParamId::friction_table_cell_counts, 25, "friction_table_cell_counts", T::i32, false},
+      {ParamId::friction_table_cells, 26, "friction_table_cells", T::i32, false},
+      {ParamId::friction_table_margin_N, 27, "friction_table_margin_N", T::f32, false},
+      {ParamId::friction_table_fu_fraction, 28, "friction_table_fu_fraction", T::f32, false},
+      {ParamId::friction_table_index, 29, "friction_table_index", T::i32, false},
+      {ParamId::friction_table_value, 30, "friction_table_value", T::f32, false},
       {ParamId::protocol_version, 31, "protocol_version", T::i32, true},
   };
   std::vector<Entry<ParamId>> ids;
@@ -163,7 +171,7 @@ TEST_CASE("wire contract: parameter ids, names and types", "[wire]") {
     CHECK(info[i].read_only == table[i].read_only);
     CHECK(protocol::find_param(table[i].name) == &info[i]);
   }
-  CHECK(protocol::kProtocolVersion == 2);
+  CHECK(protocol::kProtocolVersion == 3);
 }
 
 TEST_CASE("wire contract: timeout action and compensator kind", "[wire]") {
@@ -250,6 +258,7 @@ TEST_CASE("wire contract: axis state, fault and ParamError", "[wire]") {
       {ParamError::encoder_glitch_limit, 21, "encoder_glitch_limit"},
       {ParamError::velocity_observer, 22, "velocity_observer"},
       {ParamError::coulomb_estimate, 23, "coulomb_estimate"},
+      {ParamError::friction_table, 24, "friction_table"},
   };
   check_table(errors,
               [](int raw) { return std::string(axis::to_string(static_cast<ParamError>(raw))) != "unknown error"; });

@@ -1,6 +1,8 @@
 # The scenario library (also used by tests and benchmarks) and the axis-sim command.
 add_library(axis_sim_lib STATIC
   drift_run.cpp
+  friction_map_cmd.cpp
+  friction_map_run.cpp
   identify.cpp
   metrics.cpp
   options.cpp
@@ -12,7 +14,8 @@ add_library(axis_sim_lib STATIC
   sweep_grid.cpp
   sweep_report.cpp
   sweep_run.cpp
-  sweep_stats.cpp)
+  sweep_stats.cpp
+  table_file.cpp)
 target_include_directories(axis_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)
 target_link_libraries(axis_sim_lib PUBLIC axis_firmware axis_sim_hal axis_tool_common Threads::Threads)

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "drift_run.hpp"
+#include "friction_map_cmd.hpp"
 #include "identify.hpp"
 #include "options.hpp"
 #include "paper_cases.hpp"
@@ -35,6 +36,7 @@ void print_help() {
       "  identify  the firmware's friction identification against the simulated plant (identify --help)\n"
       "  drift-run a long run of moves on a plant whose friction drifts: what the law's estimates follow\n"
       "            (drift-run --help)\n"
+      "  friction-map the friction table's calibration pass against the simulated plant (friction-map --help)\n"
       "  help      this text\n"
       "\n"
       "output options:\n"
@@ -122,6 +124,7 @@ int main(int argc, char** argv) {
   if (cmd == "sweep") return axis_sim::sweep_main(argc, argv);
   if (cmd == "identify") return axis_sim::identify_main(argc, argv);
   if (cmd == "drift-run") return axis_sim::drift_run_main(argc, argv);
+  if (cmd == "friction-map") return axis_sim::friction_map_main(argc, argv);
   if (tools_common::wants_help(argc, argv, 2)) {
     print_help();
     return 0;

@@ -7,6 +7,8 @@
 #include <functional>
 #include <sstream>
 
+#include "table_file.hpp"
+
 namespace axis_sim {
 namespace {
 
@@ -167,6 +169,24 @@ const std::vector<Param>& table() {
            "none | exact (simulator oracle) | conventional (Eq. 1) | kubo | proposed (plain Eq. 4) | "
            "proposed-sampled (Eq. 4 with the sampled-data refinements)",
            &SimConfig::compensator),
+      Param{"friction-table", "FILE",
+            "the friction table (axis-sim friction-map --write-table): every compensator's estimate at the position "
+            "instead of f-hat/fo/fu; calibrate: measured first by the calibration pass on the plant (before any "
+            "sweep drift), as axis-sim friction-map does; none: off",
+            [](SimConfig& c, const std::string& v) -> std::string {
+              c.friction_table_file = v;
+              if (v == "none" || v == "calibrate") {
+                c.friction_table = {};
+                return {};
+              }
+              return read_table(v, c.friction_table);
+            },
+            [](const SimConfig& c) { return c.friction_table_file; }},
+      num("friction-table-margin", "N",
+          "friction-table calibrate: the table's margin, f_o(x) = f_s(x) + margin, f_u(x) <= f_c(x) - margin",
+          {&SimConfig::table_margin_N}),
+      num("friction-table-fu-fraction", "1", "friction-table calibrate: f_u(x) <= this * f_c(x), in [0, 1]",
+          {&SimConfig::table_fu_fraction}),
       num("f-hat", "N", "conventional/Kubo friction estimate, both directions",
           {&SimConfig::f_hat_pos, &SimConfig::f_hat_neg}),
       num("f-hat-pos", "N", "conventional/Kubo estimate, +x", {&SimConfig::f_hat_pos}),

@@ -1,9 +1,13 @@
 #include "scenario.hpp"
 
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 
 #include "firmware/axis/axis.hpp"
+#include "friction_map_run.hpp"
+#include "options.hpp"
 #include "sim_hal/sim_axis.hpp"
 #include "sim_hal/sim_drive.hpp"
 
@@ -79,7 +83,52 @@ Metrics run_with(const SimConfig& cfg, Series* series) {
 
 }  // namespace
 
+namespace {
+
+// friction-table calibrate: the calibration pass on the case's plant before its drift (and at time 0 of its time
+// variation), once per distinct plant: the sweep's steps and compensators share it.
+firmware::control::FrictionTableParams calibrated_table(const SimConfig& cfg) {
+  SimConfig k = cfg;
+  auto& f = k.plant.friction;
+  f.fs_pos_N /= 1.0 + cfg.calibration_drift_pos;
+  f.fc_pos_N /= 1.0 + cfg.calibration_drift_pos;
+  f.fs_neg_N /= 1.0 + cfg.calibration_drift_neg;
+  f.fc_neg_N /= 1.0 + cfg.calibration_drift_neg;
+  f.time_variation = 0.0;
+  k.friction_table_file = "none";
+  k.calibration_drift_pos = k.calibration_drift_neg = 0.0;
+  k.compensator = "none";  // the pass does not use the law; one calibration for every compensator
+  k.step_m = 0.0;
+  const std::string key = dump_parameters(k);
+  static std::mutex mutex;
+  static std::map<std::string, firmware::control::FrictionTableParams> cache;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (const auto it = cache.find(key); it != cache.end()) return it->second;
+  }
+  firmware::axis::FrictionMapConfig m;
+  m.margin_N = static_cast<float>(cfg.table_margin_N);
+  m.fu_fraction = static_cast<float>(cfg.table_fu_fraction);
+  const FrictionMapRun run = run_friction_map(k, m);
+  if (run.result.status != firmware::axis::IdentStatus::done) {
+    throw std::invalid_argument(std::string("friction-table calibrate: the calibration pass ") +
+                                firmware::axis::to_string(run.result.status) + " (" +
+                                firmware::axis::to_string(run.result.reason) + ")");
+  }
+  const std::lock_guard<std::mutex> lock(mutex);
+  cache.emplace(key, run.result.table);
+  return run.result.table;
+}
+
+}  // namespace
+
 Metrics run_case(const SimConfig& cfg, Series* series) {
+  if (cfg.friction_table_file == "calibrate" && cfg.compensator != "exact") {
+    SimConfig c = cfg;
+    c.friction_table = calibrated_table(cfg);
+    c.friction_table_file = "calibrated";
+    return run_case(c, series);
+  }
   if (const std::string err = check(cfg); !err.empty()) throw std::invalid_argument(err);
   if (cfg.numeric == "fixed") return run_with<firmware::control::FixedNumeric>(cfg, series);
   return run_with<firmware::control::FloatNumeric>(cfg, series);

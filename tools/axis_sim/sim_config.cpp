@@ -123,6 +123,7 @@ firmware::axis::AxisParams to_axis_params(const SimConfig& c) {
   k.coulomb_margin_N = static_cast<float>(c.coulomb_margin_N);
   k.coulomb_rise_N = static_cast<float>(c.coulomb_rise_N);
   a.target_band_counts = c.target_band_counts;
+  a.friction_table = c.friction_table;
   k.conventional_f_pos = static_cast<float>(c.f_hat_pos);
   k.conventional_f_neg = static_cast<float>(c.f_hat_neg);
   k.kubo_threshold_mps = static_cast<float>(c.kubo_threshold_mps);

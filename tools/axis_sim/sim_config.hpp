@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "firmware/axis/friction_map.hpp"
 #include "firmware/axis/params.hpp"
 #include "sim_hal/plant.hpp"
 #include "sim_hal/plant_model.hpp"
@@ -74,6 +75,17 @@ struct SimConfig {
   int coulomb_online = kFirmwareDefaults.coulomb_online ? 1 : 0;
   double coulomb_margin_N = kFirmwareDefaults.coulomb_margin_N;
   double coulomb_rise_N = kFirmwareDefaults.coulomb_rise_N;
+  // The friction table (9/10, Armstrong): off unless loaded (--friction-table FILE, written by axis-sim friction-map).
+  firmware::control::FrictionTableParams friction_table{};
+  // Where friction_table came from: none, a file, or "calibrate": the case first runs the calibration pass
+  // (axis-sim friction-map's defaults) on its plant as it was before the drift below, and uses that table.
+  std::string friction_table_file = "none";
+  // friction-table calibrate: the measured table's margin and f_u fraction (FrictionTableParams).
+  double table_margin_N = static_cast<double>(firmware::axis::FrictionMapConfig{}.margin_N);
+  double table_fu_fraction = static_cast<double>(firmware::axis::FrictionMapConfig{}.fu_fraction);
+  // The sweep's drift level of this case (GridSpec::drift_pos/neg): the friction was calibrated before it.
+  double calibration_drift_pos = 0.0;
+  double calibration_drift_neg = 0.0;
   // Scenario: a step from rest at 0.
   double step_m = 1e-3;
   double duration_s = 2.0;

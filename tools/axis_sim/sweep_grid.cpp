@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "firmware/axis/friction_map.hpp"
+
 namespace axis_sim {
 
 std::vector<double> default_steps_m() {
@@ -70,6 +72,19 @@ bool eq5_eq6_hold(const SimConfig& d, const FrictionSet& f) {
          d.fu_neg <= f.fc_neg_N * down;
 }
 
+bool table_eq5_eq6_hold(const SimConfig& d, const FrictionSet& f, const GridSpec& g) {
+  // The table holds f_s(x) and f_c(x) as calibrated before the drift (taken as exact), the margin m and the fraction
+  // q: Eq. (5) f_s(x) + m >= (1 + drift) f_s(x) iff drift f_s(x) <= m; Eq. (6) min(f_c(x) - m, q f_c(x)) <=
+  // (1 + drift) f_c(x) iff q <= 1 + drift or -drift f_c(x) <= m. Everywhere on the travel: at the ripple's peak.
+  const double m = d.table_margin_N, q = d.table_fu_fraction;
+  const double up = 1.0 + std::fabs(d.plant.friction.position_ripple);
+  const auto holds = [&](double fs_drifted, double fc_drifted, double drift) {
+    const double fs = fs_drifted / (1.0 + drift) * up, fc = fc_drifted / (1.0 + drift) * up;
+    return drift * fs <= m && (q <= 1.0 + drift || -drift * fc <= m);
+  };
+  return holds(f.fs_pos_N, f.fc_pos_N, g.drift_pos) && holds(f.fs_neg_N, f.fc_neg_N, g.drift_neg);
+}
+
 std::vector<int> compensator_delays(const GridSpec& g, const std::string& compensator) {
   std::vector<int> d;
   auto add = [&d](int x) {
@@ -99,7 +114,11 @@ std::vector<SweepCase> build_cases(const GridSpec& g, const SimConfig& base) {
     for (int d : compensator_delays(g, comp)) {
       for (double step : steps) {
         for (const auto& f : sets) {
-          for (double vs : g.stribeck_mps) out.push_back({comp, step, f, vs, eq5_eq6_hold(base, f), d});
+          for (double vs : g.stribeck_mps) {
+            const bool hold =
+                base.friction_table_file == "calibrate" ? table_eq5_eq6_hold(base, f, g) : eq5_eq6_hold(base, f);
+            out.push_back({comp, step, f, vs, hold, d, g.drift_pos, g.drift_neg});
+          }
         }
       }
     }
@@ -118,6 +137,8 @@ SimConfig case_config(const SimConfig& base, const SweepCase& c) {
   f.fc_neg_N = c.friction.fc_neg_N;
   f.stribeck_velocity_mps = c.stribeck_mps;
   cfg.drive_delay_ticks = c.drive_delay_ticks;
+  cfg.calibration_drift_pos = c.drift_pos;
+  cfg.calibration_drift_neg = c.drift_neg;
   return cfg;
 }
 

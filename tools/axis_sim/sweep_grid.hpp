@@ -59,6 +59,9 @@ std::vector<FrictionSet> friction_sets(const GridSpec& g);
 // (cfg.plant.friction.position_ripple) the friction reaches f_s (1 + r) and f_c (1 - r) somewhere on the travel:
 // the conditions hold only if they hold there.
 bool eq5_eq6_hold(const SimConfig& design, const FrictionSet& f);
+// The same with the friction table calibrated before the grid's drift (friction-table calibrate): f_o(x) = f_s(x) + m,
+// f_u(x) = min(f_c(x) - m, q f_c(x)) with the table's margin m and f_u fraction q.
+bool table_eq5_eq6_hold(const SimConfig& design, const FrictionSet& f, const GridSpec& g);
 
 struct SweepCase {
   std::string compensator;
@@ -67,6 +70,8 @@ struct SweepCase {
   double stribeck_mps = 0.0;
   bool eq5_eq6_hold = true;
   int drive_delay_ticks = 0;
+  double drift_pos = 0.0;  // the grid's drift (GridSpec), for a friction table calibrated before it
+  double drift_neg = 0.0;
 };
 
 // The delays compensator runs at: drive_delays, then for the shipped compensator the shipped_delays not among them.

@@ -42,9 +42,31 @@ constexpr ParamInfo kTable[] = {
     i32(ParamId::following_error_time_ms, "following_error_time_ms", "ms", 0, 60000),
     i32(ParamId::stall_time_ms, "stall_time_ms", "ms", 0, 60000),
     i32(ParamId::max_counts_per_tick, "max_counts_per_tick", "counts", 0, 1000000000),
+    i32(ParamId::friction_table_enabled, "friction_table_enabled", "", 0, 1),
+    i32(ParamId::friction_table_start_counts, "friction_table_start_counts", "counts", kI32Min, kI32Max),
+    i32(ParamId::friction_table_cell_counts, "friction_table_cell_counts", "counts", 1, 100000000),
+    i32(ParamId::friction_table_cells, "friction_table_cells", "cells", 0, control::FrictionTableParams::kMaxCells),
+    f32(ParamId::friction_table_margin_N, "friction_table_margin_N", "N", 0.0F, 1e6F),
+    f32(ParamId::friction_table_fu_fraction, "friction_table_fu_fraction", "", 0.0F, 1.0F),
+    i32(ParamId::friction_table_index, "friction_table_index", "", 0, kFrictionTableIndexCount - 1),
+    f32(ParamId::friction_table_value, "friction_table_value", "N", 0.0F, 1e6F),
     ParamInfo{ParamId::protocol_version, "protocol_version", ParamType::i32, "", 0.0F, 0.0F, 0, 255, true},
 };
 constexpr std::size_t kCount = sizeof kTable / sizeof kTable[0];
+
+// The table node friction_table_index selects (validated: in [0, kFrictionTableIndexCount)).
+template <typename Params>  // axis::AxisParams, const or not
+auto& table_entry(Params& a, std::int32_t index) noexcept {
+  auto& t = a.friction_table;
+  constexpr std::int32_t kNodes = control::FrictionTableParams::kMaxNodes;
+  const auto node = static_cast<std::size_t>(index % kNodes);
+  switch (index / kNodes) {
+    case 0: return t.fs_pos_N[node];
+    case 1: return t.fs_neg_N[node];
+    case 2: return t.fc_pos_N[node];
+    default: return t.fc_neg_N[node];
+  }
+}
 
 }  // namespace
 
@@ -96,6 +118,14 @@ ParamValue get(const NodeConfig& c, ParamId id) noexcept {
     case ParamId::following_error_time_ms: return ParamValue::of_int(a.faults.following_error_time_ms);
     case ParamId::stall_time_ms: return ParamValue::of_int(a.faults.stall_time_ms);
     case ParamId::max_counts_per_tick: return ParamValue::of_int(a.faults.max_counts_per_tick);
+    case ParamId::friction_table_enabled: return ParamValue::of_int(a.friction_table.enabled ? 1 : 0);
+    case ParamId::friction_table_start_counts: return ParamValue::of_int(a.friction_table.start_counts);
+    case ParamId::friction_table_cell_counts: return ParamValue::of_int(a.friction_table.cell_counts);
+    case ParamId::friction_table_cells: return ParamValue::of_int(a.friction_table.cells);
+    case ParamId::friction_table_margin_N: return ParamValue::of_float(a.friction_table.margin_N);
+    case ParamId::friction_table_fu_fraction: return ParamValue::of_float(a.friction_table.fu_fraction);
+    case ParamId::friction_table_index: return ParamValue::of_int(n.friction_table_index);
+    case ParamId::friction_table_value: return ParamValue::of_float(table_entry(a, n.friction_table_index));
     case ParamId::protocol_version: return ParamValue::of_int(kProtocolVersion);
   }
   return ParamValue{};
@@ -129,6 +159,17 @@ bool set(NodeConfig& c, ParamId id, ParamValue v) noexcept {
     case ParamId::following_error_time_ms: a.faults.following_error_time_ms = i; return true;
     case ParamId::stall_time_ms: a.faults.stall_time_ms = i; return true;
     case ParamId::max_counts_per_tick: a.faults.max_counts_per_tick = i; return true;
+    case ParamId::friction_table_enabled: a.friction_table.enabled = i != 0; return true;
+    case ParamId::friction_table_start_counts: a.friction_table.start_counts = i; return true;
+    case ParamId::friction_table_cell_counts: a.friction_table.cell_counts = i; return true;
+    case ParamId::friction_table_cells: a.friction_table.cells = i; return true;
+    case ParamId::friction_table_margin_N: a.friction_table.margin_N = f; return true;
+    case ParamId::friction_table_fu_fraction: a.friction_table.fu_fraction = f; return true;
+    case ParamId::friction_table_index: n.friction_table_index = i; return true;
+    case ParamId::friction_table_value:
+      if (n.friction_table_index < 0 || n.friction_table_index >= kFrictionTableIndexCount) return false;
+      table_entry(a, n.friction_table_index) = f;
+      return true;
     case ParamId::metres_per_count:
     case ParamId::control_rate_hz:
     case ParamId::protocol_version: return false;
@@ -154,7 +195,8 @@ bool is_node_setting(ParamId id) noexcept {
     case ParamId::setpoint_timeout_ms:
     case ParamId::timeout_action:
     case ParamId::profile_velocity_mps:
-    case ParamId::profile_acceleration_mps2: return true;
+    case ParamId::profile_acceleration_mps2:
+    case ParamId::friction_table_index: return true;
     default: return false;
   }
 }
@@ -165,7 +207,8 @@ bool node_settings_valid(const NodeSettings& s) noexcept {
          static_cast<std::uint8_t>(s.timeout_action) <= 2 && std::isfinite(s.profile_velocity_mps) &&
          s.profile_velocity_mps >= 0.0F && s.profile_velocity_mps <= 10.0F &&
          std::isfinite(s.profile_acceleration_mps2) && s.profile_acceleration_mps2 >= 0.0F &&
-         s.profile_acceleration_mps2 <= 1000.0F;
+         s.profile_acceleration_mps2 <= 1000.0F && s.friction_table_index >= 0 &&
+         s.friction_table_index < kFrictionTableIndexCount;
 }
 
 }  // namespace firmware::protocol

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "firmware/axis/control_law.hpp"
+#include "firmware/axis/friction_map.hpp"
 #include "firmware/axis/identification.hpp"
 #include "firmware/axis/params.hpp"
 #include "firmware/control/coulomb_estimator.hpp"
@@ -97,6 +98,10 @@ struct PreparedConfig {
   FaultTicks faults{};
 };
 
+// The friction table's estimate in force is within this of the table's value at the position (the window of
+// refresh_table): well inside the table's margin.
+inline constexpr float kTableTolerance_N = 0.05F;
+
 // N: the number policy of the control path (control/numeric.hpp). `Axis` is the build's default.
 //
 // Contexts: every member that changes the axis (configure/apply, enable, disable, clear_fault, raise_fault, the
@@ -147,6 +152,12 @@ class BasicAxis {
   void abort_identification() noexcept;
   [[nodiscard]] const IdentificationResult& identification() const noexcept { return identifier_.result(); }
 
+  // The friction table's calibration pass (friction_map.hpp) from the next tick, in AxisState::identifying like the
+  // identification and refused alike; done or aborted, the axis is disabled. The table it measured is in
+  // friction_map().table: the caller stores it (AxisParams::friction_table) and configures with it.
+  bool start_friction_map(const FrictionMapConfig& cfg) noexcept;
+  [[nodiscard]] const FrictionMapResult& friction_map() const noexcept { return mapper_.result(); }
+
   void tick() noexcept;
 
   [[nodiscard]] AxisState state() const noexcept { return state_; }
@@ -158,6 +169,8 @@ class BasicAxis {
  private:
   void enter_fault(Fault f) noexcept;
   void stop_identification(IdentAbort reason) noexcept;
+  void abort_running(IdentAbort reason) noexcept;  // the identifier or the mapper, whichever runs
+  [[gnu::noinline]] void refresh_table(std::int32_t position_counts) noexcept;
 
   hal::Drive& drive_;
   AxisParams params_{};
@@ -173,7 +186,14 @@ class BasicAxis {
   control::Compensator<N> compensator_{};
   control::CoulombEstimator coulomb_{};
   bool coulomb_online_ = false;  // reset on enable and on a fault: a slide measured across an open loop is not one
+  // The friction table: read at the position when it leaves [table_lo_, table_hi_], the window in which the table's
+  // values change by at most kTableTolerance_N.
+  bool table_on_ = false;
+  std::int32_t table_lo_ = 0;
+  std::int32_t table_hi_ = 0;
   Identifier identifier_{};
+  FrictionMapper mapper_{};
+  bool mapping_ = false;  // AxisState::identifying runs the mapper, not the identifier
   AxisState state_ = AxisState::disabled;
   Fault fault_ = Fault::none;
   bool hold_on_next_tick_ = false;

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "firmware/control/compensators.hpp"
+#include "firmware/control/friction_table.hpp"
 #include "firmware/control/pd.hpp"
 #include "firmware/control/velocity_estimator.hpp"
 
@@ -67,6 +68,9 @@ struct AxisParams {
   float metres_per_count = 1e-6F;  // encoder resolution
   control::PdGains<float> gains{2.825e4F, 474.0F};
   control::CompensatorParams<float> compensator{};
+  // The friction table (Armstrong; control/friction_table.hpp, filled by the calibration pass axis/friction_map.hpp):
+  // when enabled, every compensator's estimate at the current position instead of the configured f_o, f_u, f_hat.
+  control::FrictionTableParams friction_table{};
   VelocitySource velocity_source = VelocitySource::encoder_difference;
   control::VelocityEstimatorConfig velocity{};
   VelocityObserverParams observer{};
@@ -113,6 +117,8 @@ enum class ParamError : std::uint8_t {
                               // outside [0, 1e6], or (with the observer selected) the tracking index outside
                               // [1e-4, 1e3]
   coulomb_estimate = 23,      // coulomb_margin_N or coulomb_rise_N not finite or outside [0, 1e6] N
+  friction_table = 24,        // enabled with cells outside [1, 64], cell_counts outside [1, 1e8], its end beyond the
+                              // 32-bit count range, or a margin or used node's value not finite or outside [0, 1e6] N
 };
 
 const char* to_string(ParamError e) noexcept;

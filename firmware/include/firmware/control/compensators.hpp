@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "firmware/control/coulomb_estimator.hpp"
+#include "firmware/control/friction_table.hpp"
 #include "firmware/control/numeric.hpp"
 
 namespace firmware::control {
@@ -225,6 +226,22 @@ class SampledProposedCompensator {
     fu_command_[d] = direction > 0 ? fu : -fu;  // Eq. (4) rows 2 and 4
   }
 
+  // A direction's f_o, f_u and the stuck ramp's top (magnitudes) from the next tick on: the friction table's estimate
+  // at the position (Compensator::set_table). What was learned stays, capped anew; a ramp above the new top drops to
+  // it.
+  constexpr void set_levels(int direction, T fo, T fu, T top) noexcept {
+    const auto d = side(direction);
+    const bool above = start_cap_[d] > fo_[d];  // the last break-away needed more than f_o (refinement 4)
+    fo_[d] = fo;
+    top_[d] = top > fo ? top : fo;
+    fo_step_[d] = fo + cfg_.ramp_per_tick;
+    set_fu(direction, fu);
+    (direction > 0 ? law_.fo_pos : law_.fo_neg) = fo;
+    (direction > 0 ? law_.fu_pos : law_.fu_neg) = fu;
+    if (ramp_sign_ == direction && ramp_ > top_[d]) ramp_ = top_[d];
+    learn(direction, learned_[d], above);
+  }
+
  private:
   template <typename N>
   friend class Compensator;  // calls ramped() directly: configure() has checked ramp_per_tick > 0
@@ -342,8 +359,10 @@ class Compensator {
   // loop's transport delay d (the certificate's, AxisParams::stability.delay_ticks). At d >= 1 proposed-sampled
   // ramps at breakaway_ramp_delayed_Nps and holds off over the delay, and delayed() is true: the tick then calls
   // compensate_delayed() instead of operator(). At d = 0 everything is as without the delay.
+  // table_margin_N >= 0: the friction table is in force (set_table gives the estimates at the position), with that
+  // margin and f_u fraction (FrictionTableParams); below 0 (the default), the configured values are.
   constexpr void configure(const CompensatorParams<float>& p, float control_rate_hz, float mps_to_velocity,
-                           int delay_ticks = 0) noexcept {
+                           int delay_ticks = 0, float table_margin_N = -1.0F, float table_fu_fraction = 1.0F) noexcept {
     const int d = delay_ticks > 0 ? delay_ticks : 0;
     kind_ = p.kind;
     conventional_ = {N::value(p.conventional_f_pos), N::value(p.conventional_f_neg)};
@@ -368,7 +387,14 @@ class Compensator {
     coulomb_rise_N_ = p.coulomb_rise_N;
     fu_configured_[0] = fu_now_[0] = p.fu_neg;
     fu_configured_[1] = fu_now_[1] = p.fu_pos;
+    fo_now_[0] = p.fo_neg;
+    fo_now_[1] = p.fo_pos;
     estimate_[0] = estimate_[1] = 0.0F;
+    table_ = table_margin_N >= 0.0F;
+    table_margin_N_ = table_ ? table_margin_N : 0.0F;
+    table_fu_fraction_ = table_fu_fraction;
+    table_scale_[0] = table_scale_[1] = 1.0F;
+    ceiling_ratio_ = p.breakaway_ceiling_ratio;
   }
   // Forgets the stop and the learned break-aways; the on-line Coulomb bound stays (the friction did not change
   // because the loop was opened): only configure() resets it.
@@ -383,9 +409,23 @@ class Compensator {
   // Eq. (6) with it: f_u <= F - uncertainty - margin, in [0, configured f_u]; lowered at once, raised by at most the
   // rise per slide. Rare (once per slide): float. Applies to proposed and proposed-sampled (their f_u); the
   // conventional and Kubo estimates stay as configured.
-  [[gnu::noinline]] constexpr void bound_fu(const CoulombEstimate& e) noexcept {
+  // With the friction table, table_mean_fc_N is the table's f_c of the direction averaged over the slide
+  // (friction_table.hpp, mean_fc): the bound is then a factor on the table's shape, f_u(x) <= s f_c(x) with
+  // s = (F - uncertainty - margin) / table mean, in [0, 1], raised by at most the rise (over the mean) per slide.
+  [[gnu::noinline]] constexpr void bound_fu(const CoulombEstimate& e, float table_mean_fc_N = 0.0F) noexcept {
     const int i = e.direction > 0 ? 1 : 0;
     estimate_[i] = e.friction_N;
+    if (table_) {
+      if (!(table_mean_fc_N > 0.0F)) return;  // a table of f_c = 0 here: nothing to scale, f_u stays 0
+      float s = (e.friction_N - e.uncertainty_N - coulomb_margin_N_) / table_mean_fc_N;
+      if (s > 1.0F) s = 1.0F;
+      const float rise = coulomb_rise_N_ / table_mean_fc_N;
+      if (s > table_scale_[i] + rise) s = table_scale_[i] + rise;
+      if (s < 0.0F) s = 0.0F;
+      table_scale_[i] = s;
+      apply_table(e.direction);
+      return;
+    }
     float fu = e.friction_N - e.uncertainty_N - coulomb_margin_N_;
     if (fu > fu_configured_[i]) fu = fu_configured_[i];
     if (fu > fu_now_[i] + coulomb_rise_N_) fu = fu_now_[i] + coulomb_rise_N_;
@@ -395,6 +435,25 @@ class Compensator {
     sampled_.set_fu(e.direction, v);
     (e.direction > 0 ? proposed_.fu_pos : proposed_.fu_neg) = v;
   }
+  // The friction table's values at the position (friction_table.hpp), from the next tick on (rare: when the position
+  // has left the window of the last reading; out of line). Eq. (4): f_o = f_s + margin, f_u = min(f_c - margin,
+  // fraction f_c) (not below 0; with the on-line bound, not above s f_c either), the ramp's top the ceiling ratio
+  // times f_o; Eq. (1) and Kubo:
+  // f_hat = f_c.
+  [[gnu::noinline]] constexpr void set_table(const FrictionAt& a) noexcept {
+    at_ = a;
+    conventional_.f_pos = kubo_.f_pos = N::value(a.fc_pos_N);
+    conventional_.f_neg = kubo_.f_neg = N::value(a.fc_neg_N);
+    apply_table(+1);
+    apply_table(-1);
+  }
+  [[nodiscard]] constexpr bool table() const noexcept { return table_; }
+  // The drift factor on the table's f_c that the on-line bound found for a direction (1: none).
+  [[nodiscard]] constexpr float table_scale(int direction) const noexcept {
+    return table_scale_[direction > 0 ? 1 : 0];
+  }
+  [[nodiscard]] constexpr float fo_in_force(int direction) const noexcept { return fo_now_[direction > 0 ? 1 : 0]; }
+
   // The f_u in force for a direction (+1 / -1), and the last sliding friction measured there (0: none yet).
   [[nodiscard]] constexpr float fu_in_force(int direction) const noexcept { return fu_now_[direction > 0 ? 1 : 0]; }
   [[nodiscard]] constexpr float coulomb_estimate(int direction) const noexcept {
@@ -423,6 +482,30 @@ class Compensator {
   }
 
  private:
+  constexpr void apply_table(int direction) noexcept {
+    const bool pos = direction > 0;
+    const int i = pos ? 1 : 0;
+    const float fs = pos ? at_.fs_pos_N : at_.fs_neg_N;
+    const float fc = pos ? at_.fc_pos_N : at_.fc_neg_N;
+    const float fo = fs + table_margin_N_;
+    float fu = fc - table_margin_N_;
+    if (fu > table_fu_fraction_ * fc) fu = table_fu_fraction_ * fc;
+    if (coulomb_online_ && fu > table_scale_[i] * fc) fu = table_scale_[i] * fc;
+    if (fu < 0.0F) fu = 0.0F;
+    fo_now_[i] = fo;
+    fu_now_[i] = fu;
+    const T fo_v = N::value(fo);
+    const T fu_v = N::value(fu);
+    sampled_.set_levels(direction, fo_v, fu_v, N::value(ceiling_ratio_ * fo));
+    if (pos) {
+      proposed_.fo_pos = fo_v;
+      proposed_.fu_pos = fu_v;
+    } else {
+      proposed_.fo_neg = fo_v;
+      proposed_.fu_neg = fu_v;
+    }
+  }
+
   CompensatorKind kind_ = CompensatorKind::none;
   ConventionalCompensator<T> conventional_{};
   KuboCompensator<T> kubo_{};
@@ -435,6 +518,14 @@ class Compensator {
   float fu_configured_[2] = {};  // [0]: -x, [1]: +x
   float fu_now_[2] = {};
   float estimate_[2] = {};
+  float fo_now_[2] = {};
+  // The friction table (set_table): its values at the position, its margin, the on-line bound's factors on its f_c.
+  bool table_ = false;
+  float table_margin_N_ = 0.0F;
+  float table_fu_fraction_ = 1.0F;
+  float table_scale_[2] = {1.0F, 1.0F};
+  float ceiling_ratio_ = 1.0F;
+  FrictionAt at_{};
 };
 
 // Stateless dispatch in float for the memoryless kinds (tests, analysis), with the Kubo threshold in the input's

@@ -25,10 +25,12 @@
 namespace firmware::control {
 
 struct CoulombEstimate {
-  int direction = 0;           // +1 / -1: the direction of the slide
-  float friction_N = 0.0F;     // the mean sliding friction over it (a magnitude)
-  float uncertainty_N = 0.0F;  // the counts' quantisation over its length: 2 kJ/2 / n
-  std::int32_t ticks = 0;      // n = b - a
+  int direction = 0;             // +1 / -1: the direction of the slide
+  float friction_N = 0.0F;       // the mean sliding friction over it (a magnitude)
+  float uncertainty_N = 0.0F;    // the counts' quantisation over its length: 2 kJ/2 / n
+  std::int32_t ticks = 0;        // n = b - a
+  std::int32_t from_counts = 0;  // x_a and x_b: the stretch of travel the mean is over (the friction table's mean)
+  std::int32_t to_counts = 0;
 };
 
 class CoulombEstimator {
@@ -169,6 +171,8 @@ class CoulombEstimator {
     out.friction_N = static_cast<float>(dir_) * total / nf;
     out.uncertainty_N = 2.0F * kJ_half_ / nf;
     out.ticks = n;
+    out.from_counts = anchor_x_;
+    out.to_counts = x2_;
     return true;
   }
 

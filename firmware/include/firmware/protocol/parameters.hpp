@@ -12,8 +12,8 @@
 namespace firmware::protocol {
 
 // Raised when the wire contract changes (docs/protocol.md, the DBC's ProtocolVersion; axisctl refuses another one).
-// 2: the faults 11-13 and the parameters 19-22.
-inline constexpr std::int32_t kProtocolVersion = 2;
+// 2: the faults 11-13 and the parameters 19-22. 3: the friction table, parameters 23-30.
+inline constexpr std::int32_t kProtocolVersion = 3;
 
 enum class ParamId : std::uint8_t {
   kp = 0,                             // N/m
@@ -39,7 +39,18 @@ enum class ParamId : std::uint8_t {
   following_error_time_ms = 20,       // ms
   stall_time_ms = 21,                 // ms, 0 = off
   max_counts_per_tick = 22,           // counts, 0 = off: the encoder-glitch limit
-  protocol_version = 31,              // read-only
+  // The friction table (AxisParams::friction_table, control/friction_table.hpp). Its nodes are read and written one
+  // at a time: friction_table_index selects one (node + 65 * quantity, quantity 0 fs_pos, 1 fs_neg, 2 fc_pos,
+  // 3 fc_neg), friction_table_value is it. Write them with the table disabled, then enable it.
+  friction_table_enabled = 23,       // 0 off, 1 on
+  friction_table_start_counts = 24,  // counts: node 0's position
+  friction_table_cell_counts = 25,   // counts: the nodes' spacing
+  friction_table_cells = 26,         // cells, nodes 0..cells
+  friction_table_margin_N = 27,      // N: f_o(x) = f_s(x) + margin, f_u(x) <= f_c(x) - margin
+  friction_table_fu_fraction = 28,   // f_u(x) <= this * f_c(x)
+  friction_table_index = 29,         // the node settings' selector of friction_table_value
+  friction_table_value = 30,         // N: the selected node's value
+  protocol_version = 31,             // read-only
 };
 
 enum class ParamType : std::uint8_t { f32 = 0, i32 = 1 };
@@ -60,7 +71,10 @@ struct NodeSettings {
   TimeoutAction timeout_action = TimeoutAction::hold;
   float profile_velocity_mps = 0.1F;       // MOVE's default velocity limit (0: unlimited)
   float profile_acceleration_mps2 = 2.0F;  // MOVE's default acceleration limit (0: unlimited)
+  std::int32_t friction_table_index = 0;   // which node friction_table_value reads and writes, [0, 4 * 65)
 };
+// friction_table_index: the node and the quantity it selects.
+inline constexpr std::int32_t kFrictionTableIndexCount = 4 * control::FrictionTableParams::kMaxNodes;
 
 struct NodeConfig {
   axis::AxisParams axis{};
