@@ -128,7 +128,8 @@ TEST_CASE("friction map: the measured table configures the axis and the law foll
     const auto at = firmware::control::friction_at(run.result.table, axis.telemetry().position_counts);
     CHECK(std::fabs(sim.sensed().x_m - target) <= 1e-6);
     const float m = run.result.table.margin_N;
-    CHECK(axis.compensator().fo_in_force(+1) == Approx(at.fs_pos_N + m).margin(0.06));
-    CHECK(axis.compensator().fu_in_force(-1) == Approx(std::fmin(at.fc_neg_N - m, 0.5F * at.fc_neg_N)).margin(0.06));
+    CHECK(axis.compensator().fo_in_force(+1) == Approx(at.fs_pos_N + m).margin(firmware::axis::kTableTolerance_N));
+    CHECK(axis.compensator().fu_in_force(-1) ==
+          Approx(std::fmin(at.fc_neg_N - m, 0.5F * at.fc_neg_N)).margin(firmware::axis::kTableTolerance_N));
   }
 }

@@ -419,16 +419,17 @@ void BasicAxis<N>::tick() noexcept {
   }
   telemetry_.target_counts = target_counts_;
 
-  // Error in 64 bits, saturated to 32: targets and positions near the count range's ends must not wrap.
-  std::int64_t e64 = static_cast<std::int64_t>(target_counts_) - fb.position_counts;
-  if (e64 > std::numeric_limits<std::int32_t>::max()) e64 = std::numeric_limits<std::int32_t>::max();
-  if (e64 < std::numeric_limits<std::int32_t>::min()) e64 = std::numeric_limits<std::int32_t>::min();
+  // The error saturated to 32 bits: targets and positions near the count range's ends must not wrap. On overflow the
+  // true difference has the target's sign.
+  std::int32_t e;
+  if (__builtin_sub_overflow(target_counts_, fb.position_counts, &e)) [[unlikely]] {
+    e = target_counts_ >= 0 ? std::numeric_limits<std::int32_t>::max() : std::numeric_limits<std::int32_t>::min();
+  }
 
   // Following error (as a drive's 0x6065/0x6066): before the law, so that the tick that trips commands 0.
   const std::int32_t fe_limit = fault_ticks_.following_error_limit_counts;
   const auto fe_limit_u = static_cast<std::uint32_t>(fe_limit);  // <= 1e9 (validated): the same trick as above
-  const bool over =
-      fe_limit > 0 && static_cast<std::uint32_t>(static_cast<std::int32_t>(e64)) + fe_limit_u > 2U * fe_limit_u;
+  const bool over = fe_limit > 0 && static_cast<std::uint32_t>(e) + fe_limit_u > 2U * fe_limit_u;
   if (following_error_.update(over, fault_ticks_.following_error_ticks)) {
     enter_fault(Fault::following_error);
     telemetry_.law = {};
@@ -458,7 +459,6 @@ void BasicAxis<N>::tick() noexcept {
   if (table_on_ && (fb.position_counts < table_lo_ || fb.position_counts > table_hi_)) [[unlikely]] {
     refresh_table(fb.position_counts);
   }
-  const auto e = static_cast<std::int32_t>(e64);
   if (delayed_) [[unlikely]] {
     command(control_law_delayed(law_, compensator_, e, velocity, v_sign));
   } else {

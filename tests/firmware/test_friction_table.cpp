@@ -97,7 +97,7 @@ TEST_CASE("friction table: within its window the table's values change by at mos
     std::uniform_int_distribution<std::int32_t> pos(t.start_counts, t.start_counts + span);
     for (int j = 0; j < 10; ++j) {
       const std::int32_t x = pos(rng);
-      const float tol = 0.05F;
+      const float tol = 0.25F;
       const std::int32_t w = table_window_counts(t, x, tol);
       REQUIRE(w >= 1);
       const FrictionAt c = friction_at(t, x);

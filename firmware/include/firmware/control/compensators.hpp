@@ -193,17 +193,26 @@ class SampledProposedCompensator {
   [[gnu::noinline]] constexpr T delayed(const CompensatorInput<T>& in) noexcept {
     const bool busy = in_flight_ > 0;  // an over-compensating command sent in the last d ticks still acts
     if (busy) --in_flight_;
+    if (in.v_sign != 0) {  // moving: no ramp level to hold (the stop's state is only kept at rest, below)
+      const T uf = moving(in);
+      if (!(uf > fu_[kPos] || uf < fu_command_[kNeg])) return uf;  // UC: unchanged
+      if (!busy) {
+        in_flight_ = holdoff_;
+        return uf;
+      }
+      return uf > T{} ? fu_command_[kPos] : fu_command_[kNeg];
+    }
     const T ramp = ramp_;
     const T last_u = last_u_;
     const bool risen = risen_;
     const int stop = ramp_sign_;
     const T uf = ramped(in);
-    if (!(uf > fu_[kPos] || uf < fu_command_[kNeg])) return uf;  // UC, u = 0 or the ramp at f_u: unchanged
+    if (!(uf > fu_[kPos] || uf < fu_command_[kNeg])) return uf;  // u = 0 or the ramp at f_u: unchanged
     if (!busy) {
       in_flight_ = holdoff_;
       return uf;
     }
-    if (in.v_sign == 0 && stop == ramp_sign_) {  // a level of the same stop, held: it does not rise
+    if (stop == ramp_sign_) {  // a level of the same stop, held: it does not rise
       ramp_ = ramp;
       last_u_ = last_u;
       risen_ = risen;

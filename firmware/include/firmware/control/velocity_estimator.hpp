@@ -44,13 +44,15 @@ class VelocityEstimator {
     head_ = (head_ + 1) & (kSize - 1);
     history_[static_cast<std::size_t>(head_)] = counts;
     const int oldest = (head_ + kSize - cfg_.window_ticks) & (kSize - 1);
-    // Difference in 64 bits, saturated to 32: a wrap of the count near its ends must not overflow.
-    std::int64_t d = static_cast<std::int64_t>(counts) - history_[static_cast<std::size_t>(oldest)];
-    if (d > INT32_MAX) d = INT32_MAX;
-    if (d < INT32_MIN) d = INT32_MIN;
+    // The difference saturated to 32 bits: a wrap of the count near its ends must not overflow. On overflow the true
+    // difference has the sign of counts (the newer sample is the larger one when counts >= 0).
+    const std::int32_t old = history_[static_cast<std::size_t>(oldest)];
+    std::int32_t d;
+    if (__builtin_sub_overflow(counts, old, &d)) [[unlikely]]
+      d = counts >= 0 ? INT32_MAX : INT32_MIN;
     CountVelocity v;
     v.sign = d > cfg_.zero_band_counts ? 1 : (d < -cfg_.zero_band_counts ? -1 : 0);
-    v.delta_counts = v.sign == 0 ? 0 : static_cast<std::int32_t>(d);  // "v = 0" is a zero estimate for PD too
+    v.delta_counts = v.sign == 0 ? 0 : d;  // "v = 0" is a zero estimate for PD too
     return v;
   }
 
