@@ -73,6 +73,9 @@ bool fits_number_type(const AxisParams& p) noexcept {
     const float kp = p.gains.kp * p.metres_per_count;
     const float kd = p.gains.kd * p.metres_per_count * p.control_rate_hz / window;
     const auto& c = p.compensator;
+    const float kv_ff = p.feedforward.viscous_Nspm * p.metres_per_count * p.control_rate_hz / window;
+    const float ka_ff = p.feedforward.inertia_kg * p.metres_per_count * p.control_rate_hz * p.control_rate_hz;
+    if (p.feedforward.enabled && !(kv_ff < 127.0F && ka_ff < 127.0F)) return false;
     float largest_force = p.torque_limit;
     for (float f : {c.conventional_f_pos, c.conventional_f_neg, c.fo_pos, c.fo_neg, c.fu_pos, c.fu_neg, p.u_zero_band,
                     c.breakaway_margin_N, c.breakaway_backoff_N, c.breakaway_ceiling_ratio * c.fo_pos,
@@ -107,6 +110,14 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   out.law.torque_limit = N::value(p.torque_limit);
   out.law.neg_torque_limit = N::value(-p.torque_limit);
   out.cpw_to_mps = p.metres_per_count * p.control_rate_hz / window;
+  // Feed-forward (feedforward.hpp): the model's force per reference velocity and acceleration, in the law's units.
+  out.feedforward = p.feedforward.enabled;
+  out.law.kv_ff_per_cpw = N::gain(p.feedforward.viscous_Nspm * p.metres_per_count * p.control_rate_hz / window);
+  out.law.ka_ff_per_cpt2 =
+      N::gain(p.feedforward.inertia_kg * p.metres_per_count * p.control_rate_hz * p.control_rate_hz);
+  out.law.ff_sign_source = p.feedforward.sign_source;
+  out.cps_to_cpw = window / p.control_rate_hz;
+  out.cps2_to_cpt2 = 1.0F / (p.control_rate_hz * p.control_rate_hz);
   out.compensator.configure(p.compensator, p.control_rate_hz, 1.0F / out.cpw_to_mps, p.stability.delay_ticks);
   out.delayed = out.compensator.delayed();
   // The momentum balance of the on-line Coulomb estimate in command units (Kt = 1: N), with the backend's real delay.
@@ -144,6 +155,10 @@ void BasicAxis<N>::apply(const Prepared& c) noexcept {
   coulomb_ = c.coulomb;
   coulomb_online_ = c.compensator.coulomb_online();
   delayed_ = c.delayed;
+  feedforward_ = c.feedforward;
+  cps_to_cpw_ = c.cps_to_cpw;
+  cps2_to_cpt2_ = c.cps2_to_cpt2;
+  ref_ = {};
   fault_ticks_ = c.faults;
   following_error_ = {};
   stall_ = {};
@@ -171,6 +186,7 @@ bool BasicAxis<N>::enable() noexcept {
   stop_identification(IdentAbort::commanded);
   if (state_ == AxisState::enabled || state_ == AxisState::enabling) return true;
   hold_on_next_tick_ = true;
+  ref_ = {};  // the hold has no reference velocity
   compensator_.reset();
   coulomb_.reset();  // the loop was open: no slide continues across it
   following_error_ = {};
@@ -413,7 +429,13 @@ void BasicAxis<N>::tick() noexcept {
     // After the command: the on-line Coulomb bound (9/10) acts from the next tick on.
   };
   const auto e = static_cast<std::int32_t>(e64);
-  if (delayed_) [[unlikely]] {
+  if (feedforward_) [[unlikely]] {  // tracking (feedforward.hpp): its own law, so the point-to-point one is unchanged
+    if (delayed_) {
+      command(control_law_ff<N, true>(law_, compensator_, e, velocity, v_sign, ref_));
+    } else {
+      command(control_law_ff<N, false>(law_, compensator_, e, velocity, v_sign, ref_));
+    }
+  } else if (delayed_) [[unlikely]] {
     command(control_law_delayed(law_, compensator_, e, velocity, v_sign));
   } else {
     command(control_law(law_, compensator_, e, velocity, v_sign));

@@ -10,6 +10,16 @@ namespace {
 
 bool in_range(float x, float lo, float hi) noexcept { return std::isfinite(x) && x >= lo && x <= hi; }
 
+ParamError validate_feedforward(const FeedForwardParams& f) noexcept {
+  if (!in_range(f.viscous_Nspm, 0.0F, 1e6F) || !in_range(f.inertia_kg, 0.0F, 1e6F)) return ParamError::feedforward;
+  switch (f.sign_source) {
+    case FfSignSource::pd:
+    case FfSignSource::sum:
+    case FfSignSource::feedforward: return ParamError::ok;
+  }
+  return ParamError::feedforward;
+}
+
 }  // namespace
 
 const char* to_string(ParamError e) noexcept {
@@ -47,6 +57,9 @@ const char* to_string(ParamError e) noexcept {
     case ParamError::stall_time: return "stall time must be in [0, 60000] ms";
     case ParamError::encoder_glitch_limit: return "max_counts_per_tick must be in [0, 1e9] counts";
     case ParamError::coulomb_estimate: return "coulomb_margin_N and coulomb_rise_N must be in [0, 1e6] N";
+    case ParamError::feedforward:
+      return "feed-forward: viscous_Nspm and inertia_kg must be finite and in [0, 1e6], sign_source pd, sum or "
+             "feedforward";
     case ParamError::velocity_observer:
       return "velocity observer: accel_noise_mps2 must be finite and in (0, 1e6] m/s^2, zero_band_mps in [0, 1e6], "
              "and the tracking index sigma_a*T^2/(metres_per_count*sqrt(1/12)) in [1e-4, 1e3]";
@@ -90,6 +103,7 @@ ParamError validate(const AxisParams& p) noexcept {
   if (!in_range(c.coulomb_margin_N, 0.0F, 1e6F) || !in_range(c.coulomb_rise_N, 0.0F, 1e6F)) {
     return ParamError::coulomb_estimate;
   }
+  if (const ParamError e = validate_feedforward(p.feedforward); e != ParamError::ok) return e;
   if (!in_range(p.u_zero_band, 0.0F, 1e6F)) return ParamError::u_zero_band;
   if (p.target_band_counts < 0 || p.target_band_counts > 1000000) return ParamError::target_band;
   if (!in_range(p.torque_limit, 1e-9F, 1e6F)) return ParamError::torque_limit;

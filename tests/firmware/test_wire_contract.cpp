@@ -250,6 +250,7 @@ TEST_CASE("wire contract: axis state, fault and ParamError", "[wire]") {
       {ParamError::encoder_glitch_limit, 21, "encoder_glitch_limit"},
       {ParamError::velocity_observer, 22, "velocity_observer"},
       {ParamError::coulomb_estimate, 23, "coulomb_estimate"},
+      {ParamError::feedforward, 24, "feedforward"},
   };
   check_table(errors,
               [](int raw) { return std::string(axis::to_string(static_cast<ParamError>(raw))) != "unknown error"; });

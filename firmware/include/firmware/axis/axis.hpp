@@ -95,6 +95,9 @@ struct PreparedConfig {
   control::CoulombEstimator coulomb{};  // run by the tick when compensator.coulomb_online()
   bool delayed = false;                 // the tick runs control_law_delayed (proposed-sampled at d >= 1)
   FaultTicks faults{};
+  bool feedforward = false;   // the tick runs the tracking law (control_law_ff) with the reference of set_reference
+  float cps_to_cpw = 0.0F;    // counts/s -> counts per velocity window (per tick with the observer)
+  float cps2_to_cpt2 = 0.0F;  // counts/s^2 -> counts per tick^2
 };
 
 // N: the number policy of the control path (control/numeric.hpp). `Axis` is the build's default.
@@ -138,6 +141,15 @@ class BasicAxis {
   void set_target_counts(std::int32_t counts) noexcept {
     target_counts_ = counts;
     hold_on_next_tick_ = false;
+    ref_ = {};  // a point target has no reference velocity
+  }
+  // A moving reference for the next tick (a setpoint stream, setpoint_stream.hpp): the position and, with
+  // params().feedforward.enabled, its velocity and acceleration for the feed-forward and the D term (counts/s,
+  // counts/s^2; ignored when feed-forward is off). Converted here, outside the tick, to the law's units.
+  void set_reference(std::int32_t position_counts, float velocity_cps, float accel_cps2) noexcept {
+    target_counts_ = position_counts;
+    hold_on_next_tick_ = false;
+    ref_ = {N::value(velocity_cps * cps_to_cpw_), N::value(accel_cps2 * cps2_to_cpt2_)};
   }
 
   // Friction identification from the next tick (identification.hpp). Refused (false) while faulted (reason
@@ -179,6 +191,10 @@ class BasicAxis {
   bool hold_on_next_tick_ = false;
   bool awaiting_sample_ = false;  // the drive was not ready and has sent no valid sample since
   bool delayed_ = false;          // the tick runs control_law_delayed (proposed-sampled at d >= 1, set by apply)
+  bool feedforward_ = false;      // the tick runs control_law_ff (params_.feedforward.enabled, set by apply)
+  float cps_to_cpw_ = 0.0F;
+  float cps2_to_cpt2_ = 0.0F;
+  LawReference<V> ref_{};  // the reference's velocity and acceleration in the law's units (set_reference)
   std::int32_t target_counts_ = 0;
   FaultTicks fault_ticks_{};
   Persistence following_error_{};

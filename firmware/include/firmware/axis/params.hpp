@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "firmware/axis/feedforward.hpp"
 #include "firmware/control/compensators.hpp"
 #include "firmware/control/pd.hpp"
 #include "firmware/control/velocity_estimator.hpp"
@@ -79,6 +80,7 @@ struct AxisParams {
   PlantModel plant{};
   StabilitySettings stability{};
   FaultLimits faults{};
+  FeedForwardParams feedforward{};  // tracking (issue 14, feedforward.hpp): off by default
 };
 
 // Why a parameter set was refused. The previous parameters stay in force.
@@ -113,6 +115,8 @@ enum class ParamError : std::uint8_t {
                               // outside [0, 1e6], or (with the observer selected) the tracking index outside
                               // [1e-4, 1e3]
   coulomb_estimate = 23,      // coulomb_margin_N or coulomb_rise_N not finite or outside [0, 1e6] N
+  feedforward = 24,           // feedforward.viscous_Nspm or inertia_kg not finite or outside [0, 1e6], or an
+                              // unknown sign_source
 };
 
 const char* to_string(ParamError e) noexcept;
