@@ -12,7 +12,11 @@ add_library(axis_sim_lib STATIC
   sweep_grid.cpp
   sweep_report.cpp
   sweep_run.cpp
-  sweep_stats.cpp)
+  sweep_stats.cpp
+  track.cpp
+  track_metrics.cpp
+  track_path.cpp
+  track_run.cpp)
 target_include_directories(axis_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)
 target_link_libraries(axis_sim_lib PUBLIC axis_firmware axis_sim_hal axis_tool_common Threads::Threads)

@@ -14,6 +14,7 @@
 #include "report.hpp"
 #include "scenario.hpp"
 #include "sweep.hpp"
+#include "track.hpp"
 
 namespace {
 
@@ -122,6 +123,7 @@ int main(int argc, char** argv) {
   if (cmd == "sweep") return axis_sim::sweep_main(argc, argv);
   if (cmd == "identify") return axis_sim::identify_main(argc, argv);
   if (cmd == "drift-run") return axis_sim::drift_run_main(argc, argv);
+  if (cmd == "track") return axis_sim::track_main(argc, argv);
   if (tools_common::wants_help(argc, argv, 2)) {
     print_help();
     return 0;

@@ -1,0 +1,49 @@
+// `axis-sim track`'s run: the XY stage (sim_hal/xy_stage.hpp), each axis its own firmware instance with its own
+// setpoint stream (firmware/axis/setpoint_stream.hpp), fed by a host side that samples the path once per stream
+// period, both streams started on the same tick. docs/tracking.md.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "firmware/axis/setpoint_stream.hpp"
+#include "sim_config.hpp"
+#include "track_metrics.hpp"
+#include "track_path.hpp"
+
+namespace axis_sim {
+
+struct TrackConfig {
+  SimConfig base;  // gains, compensator (values for X's friction; Y's scale with its friction), numeric
+  PathSpec path;
+  std::string plant = "rigid";     // rigid | two-mass (the XY stage's masses, friction and resonances)
+  bool feedforward = true;         // Kd on v_ref - v, u_ff = B v_ref + J a_ref per axis (firmware/axis/feedforward.hpp)
+  std::string ff_sign = "pd";      // pd | sum | ff: the compensator's u-sign while tracking
+  double stream_rate_hz = 1000.0;  // setpoints per second; control_rate / stream_rate must be a whole number
+  int lead_periods = 3;            // how many periods ahead of the tick the host sends (>= 2)
+  int start_tick = 10;             // both streams start on this tick
+  double settle_s = 0.2;           // run on after the path's end
+  bool send_velocity = true;       // circle and square: velocities and accelerations with each setpoint
+};
+
+struct AxisSeries {
+  std::vector<double> ref_m, pos_m, u, u_f, u_c;
+};
+
+struct TrackResult {
+  std::vector<double> t;  // per tick (s, from tick 0)
+  AxisSeries x, y;
+  std::size_t measure_begin = 0, measure_end = 0;  // the samples the report measures
+  CircleReport circle;                             // circle only
+  ContourReport contour;                           // every path: distance to the reference polyline
+  int fault_x = 0, fault_y = 0;                    // firmware::axis::Fault at the end
+  firmware::axis::StreamCounters stream_x{}, stream_y{};
+  std::uint32_t first_stream_tick_x = 0, first_stream_tick_y = 0;  // the ticks each stream first drove its axis
+  double count_m = 1e-6;
+  double centre_x_m = 0.0, centre_y_m = 0.0;
+};
+
+// Throws std::invalid_argument with a message naming the bad setting.
+TrackResult run_track(const TrackConfig& cfg);
+
+}  // namespace axis_sim
