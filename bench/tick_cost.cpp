@@ -4,12 +4,14 @@
 // --toggle-collect='firmware::axis::Axis::tick()' build/host/bin/tick-cost`.
 // Without valgrind it prints nanoseconds per tick (host wall clock, indicative only).
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
 #include "firmware/axis/axis.hpp"
 #include "firmware/axis/control_law.hpp"
+#include "firmware/axis/setpoint_stream.hpp"
 #include "replay_drive.hpp"
 
 namespace {
@@ -19,15 +21,54 @@ constexpr int kTrace = bench::ReplayDrive::kTrace;
 bench::ReplayDrive drive;
 
 // Instructions are counted inside firmware::axis::BasicAxis<N>::tick() (tools/bench).
+// Tracking (issue 14): --feedforward gives the axis a moving reference every tick (set_reference, outside tick());
+// --stream takes it from a SetpointStream whose step() runs with the tick in stream_tick(), which callgrind can count
+// by name ('*stream_tick*'), tick() included. The host's pushes (the main loop's work) stay outside both.
+firmware::axis::SetpointStream<32> stream;
+
 template <typename N>
-double run(firmware::axis::AxisParams p, long n, int delay) {
+[[gnu::noinline]] void stream_tick(firmware::axis::BasicAxis<N>& axis) {
+  const firmware::axis::StreamReference r = stream.step(axis.telemetry().tick + 1);
+  if (r.active) axis.set_reference(r.position_counts, r.velocity_cps, r.accel_cps2);
+  axis.tick();
+}
+
+template <typename N>
+double run(firmware::axis::AxisParams p, long n, int delay, bool ff, bool use_stream) {
   p.stability.delay_ticks = delay;  // the axis passes max(this, the drive's) to the compensator
   static firmware::axis::BasicAxis<N> axis(drive);
   if (axis.configure(p) != firmware::axis::ParamError::ok) return -1.0;
   axis.enable();
   axis.set_target_counts(1000);
+  if (use_stream) {
+    firmware::axis::StreamConfig sc;
+    sc.start_tick = 1;
+    stream.begin(sc);
+  }
+  long sent = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  for (long k = 0; k < n; ++k) axis.tick();
+  for (long k = 0; k < n; ++k) {
+    // A slow sine of 1000 counts about the trace's target, one setpoint per tick, kept 3 ahead.
+    const auto at = [](long i) {
+      return 1000.0 + 500.0 * std::sin(2.0 * 3.14159265 * static_cast<double>(i) / 4000.0);
+    };
+    if (use_stream) {
+      while (sent <= k + 3) {
+        firmware::axis::StreamSetpoint sp;
+        sp.sequence = static_cast<std::uint16_t>(sent);
+        sp.position_counts = static_cast<std::int32_t>(at(sent));
+        sp.has_velocity = true;
+        sp.velocity_cps = static_cast<float>((at(sent + 1) - at(sent - 1)) * 500.0);
+        if (stream.push(sp) != firmware::axis::StreamPush::ok) break;
+        ++sent;
+      }
+      stream_tick(axis);
+      continue;
+    }
+    if (ff)
+      axis.set_reference(static_cast<std::int32_t>(at(k)), static_cast<float>((at(k + 1) - at(k - 1)) * 500.0), 0.0F);
+    axis.tick();
+  }
   const auto t1 = std::chrono::steady_clock::now();
   return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(n);
 }
@@ -86,12 +127,17 @@ int main(int argc, char** argv) {
   int coulomb = -1;  // -1: the firmware's default
   const char* source = "encoder";
   int observer_sign = firmware::axis::VelocityObserverParams{}.sign_from_observer ? 1 : 0;
+  bool ff = false, use_stream = false;
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--help")) {
       std::printf(
           "usage: tick-cost [--ticks N] [--compensator none|conventional|kubo|proposed|proposed-sampled]\n"
           "                 [--numeric float|fixed] [--law-only] [--delay D] [--coulomb-online 0|1]\n"
           "                 [--velocity-source encoder|observer] [--observer-sign 0|1 (default: shipped)]\n"
+          "                 [--feedforward 0|1] [--stream 0|1]\n"
+          "--feedforward 1: the tracking law (feed-forward on, J = 2, B = 1) on a moving reference set every tick;\n"
+          "--stream 1: the same reference from a SetpointStream, step() and tick() in stream_tick() (count it by\n"
+          "           that name under callgrind; tick() alone by its own).\n"
           "--law-only: PD plus compensator alone (law_step), without feedback, estimator and drive calls.\n"
           "--delay D: the loop's transport delay in ticks (default 0), as configured for the compensator (at D >= 1\n"
           "           proposed-sampled holds off over the delay and ramps at breakaway_ramp_delayed_Nps).\n"
@@ -110,6 +156,8 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[a], "--coulomb-online") && a + 1 < argc) coulomb = std::atoi(argv[++a]);
     if (!std::strcmp(argv[a], "--velocity-source") && a + 1 < argc) source = argv[++a];
     if (!std::strcmp(argv[a], "--observer-sign") && a + 1 < argc) observer_sign = std::atoi(argv[++a]);
+    if (!std::strcmp(argv[a], "--feedforward") && a + 1 < argc) ff = std::atoi(argv[++a]) != 0;
+    if (!std::strcmp(argv[a], "--stream") && a + 1 < argc) use_stream = std::atoi(argv[++a]) != 0;
   }
   firmware::axis::AxisParams p;
   if (coulomb >= 0) p.compensator.coulomb_online = coulomb != 0;
@@ -128,10 +176,17 @@ int main(int argc, char** argv) {
     p.velocity_source = firmware::axis::VelocitySource::observer;
     p.observer.sign_from_observer = observer_sign != 0;
   }
+  if (use_stream) ff = true;
+  if (ff) {
+    p.feedforward.enabled = true;
+    p.feedforward.viscous_Nspm = 1.0F;
+    p.feedforward.inertia_kg = 2.0F;
+  }
   using firmware::control::FixedNumeric;
   using firmware::control::FloatNumeric;
   const double ns = law_only ? (fixed ? run_law<FixedNumeric>(p, n, delay) : run_law<FloatNumeric>(p, n, delay))
-                             : (fixed ? run<FixedNumeric>(p, n, delay) : run<FloatNumeric>(p, n, delay));
+                             : (fixed ? run<FixedNumeric>(p, n, delay, ff, use_stream)
+                                      : run<FloatNumeric>(p, n, delay, ff, use_stream));
   if (ns < 0) return 1;
   std::printf("tick-cost: compensator %s, numeric %s, delay %d, velocity %s%s, %ld ticks, %.1f ns/tick (checksum %g)\n",
               kind, fixed ? "fixed" : "float", delay, source, observer_sign != 0 ? " (its sign)" : "", n, ns,

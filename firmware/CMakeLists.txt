@@ -1,6 +1,7 @@
 # The portable firmware core: no OS, no heap, no exceptions, no RTTI, no I/O in the tick.
 add_library(axis_firmware STATIC
   src/axis.cpp
+  src/axis_feedforward.cpp
   src/axis_node.cpp
   src/handoff.cpp
   src/ident_regression.cpp

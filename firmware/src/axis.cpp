@@ -429,12 +429,8 @@ void BasicAxis<N>::tick() noexcept {
     // After the command: the on-line Coulomb bound (9/10) acts from the next tick on.
   };
   const auto e = static_cast<std::int32_t>(e64);
-  if (feedforward_) [[unlikely]] {  // tracking (feedforward.hpp): its own law, so the point-to-point one is unchanged
-    if (delayed_) {
-      command(control_law_ff<N, true>(law_, compensator_, e, velocity, v_sign, ref_));
-    } else {
-      command(control_law_ff<N, false>(law_, compensator_, e, velocity, v_sign, ref_));
-    }
+  if (feedforward_) [[unlikely]] {  // tracking (feedforward.hpp): out of line, so the point-to-point law is unchanged
+    command(feedforward_law(e, velocity, v_sign));
   } else if (delayed_) [[unlikely]] {
     command(control_law_delayed(law_, compensator_, e, velocity, v_sign));
   } else {

@@ -169,6 +169,9 @@ class BasicAxis {
 
  private:
   void enter_fault(Fault f) noexcept;
+  // The tracking law (feedforward.hpp) at delay 0 or d >= 1, in axis_feedforward.cpp: out of line, so that the tick
+  // without it compiles as before.
+  LawOutput<V> feedforward_law(std::int32_t e, V velocity, int v_sign) noexcept;
   void stop_identification(IdentAbort reason) noexcept;
 
   hal::Drive& drive_;

@@ -22,7 +22,7 @@ struct LawConfig {
   std::int32_t target_band_counts = 0;  // > 0: |e| <= band counts as u = 0 for the compensator
   typename N::Value torque_limit{};
   typename N::Value neg_torque_limit{};  // -torque_limit
-  // Feed-forward (feedforward.hpp; used only by the kFeedForward law): u_ff = kv_ff*v_ref + ka_ff*a_ref.
+  // Feed-forward (feedforward.hpp; read only by control_law_ff): u_ff = kv_ff*v_ref + ka_ff*a_ref.
   typename N::Gain kv_ff_per_cpw{};   // viscous_Nspm * metres_per_count * control_rate / window_ticks
   typename N::Gain ka_ff_per_cpt2{};  // inertia_kg * metres_per_count * control_rate^2
   FfSignSource ff_sign_source = FfSignSource::pd;
@@ -38,33 +38,18 @@ struct LawOutput {
 };
 
 // kDelayed: the law at a transport delay d >= 1 (control_law_delayed), which calls the compensator's own entry point
-// for it; the default (false) is the delay-0 law, compiled as if the delayed one did not exist. kFeedForward: the
-// tracking law of feedforward.hpp with the reference `ref` (control_law_ff); without it `ref` is not read and the law
-// is Eq. (11) on a point target, compiled as before.
-template <typename N, bool kDelayed = false, bool kFeedForward = false>
+// for it; the default (false) is the delay-0 law, compiled as if the delayed one did not exist.
+template <typename N, bool kDelayed = false>
 constexpr LawOutput<typename N::Value> control_law(const LawConfig<N>& c, control::Compensator<N>& compensator,
                                                    std::int32_t error_counts, typename N::Value velocity_cpw,
-                                                   int v_sign,
-                                                   const LawReference<typename N::Value>& ref = {}) noexcept {
+                                                   int v_sign) noexcept {
   using V = typename N::Value;
   LawOutput<V> o;
-  V u_ff{};
-  V sign_signal{};
-  if constexpr (kFeedForward) {
-    // Eq. (11) in deviation variables: Kd acts on the velocity error v_ref - v (one saturation of the exact sum).
-    o.u = control::pd_output(c.kp_per_count, c.kd_per_cpw, error_counts, velocity_cpw - ref.velocity_cpw);
-    u_ff = control::mul(c.kv_ff_per_cpw, ref.velocity_cpw) + control::mul(c.ka_ff_per_cpt2, ref.accel_cpt2);
-    sign_signal = c.ff_sign_source == FfSignSource::pd    ? o.u
-                  : c.ff_sign_source == FfSignSource::sum ? o.u + u_ff
-                                                          : u_ff;
-  } else {
-    o.u = control::pd_output(c.kp_per_count, c.kd_per_cpw, error_counts, velocity_cpw);  // Eq. (11)
-    sign_signal = o.u;
-  }
+  o.u = control::pd_output(c.kp_per_count, c.kd_per_cpw, error_counts, velocity_cpw);  // Eq. (11)
   const bool in_target_band =
       c.target_band_counts > 0 && error_counts <= c.target_band_counts && error_counts >= -c.target_band_counts;
-  o.u_sign = in_target_band ? 0 : control::sign_with_band(sign_signal, c.u_zero_band, c.neg_u_zero_band);
-  const control::CompensatorInput<V> in{sign_signal, o.u_sign, velocity_cpw, v_sign};
+  o.u_sign = in_target_band ? 0 : control::sign_with_band(o.u, c.u_zero_band, c.neg_u_zero_band);
+  const control::CompensatorInput<V> in{o.u, o.u_sign, velocity_cpw, v_sign};
   if constexpr (kDelayed) {
     o.u_f = compensator.compensate_delayed(in);  // proposed-sampled with the hold-off over the delay
   } else {
@@ -72,23 +57,9 @@ constexpr LawOutput<typename N::Value> control_law(const LawConfig<N>& c, contro
   }
   // Eq. (3), limited. The sum is limited exactly (fixed point: no saturation of the sum first, which the limit makes
   // redundant); saturated compares with the sum as the number type forms it.
-  if constexpr (kFeedForward) {
-    const V u_total = o.u + u_ff;
-    o.u_c = control::add_clamped(u_total, o.u_f, c.neg_torque_limit, c.torque_limit);
-    o.saturated = !(o.u_c == u_total + o.u_f);
-  } else {
-    o.u_c = control::add_clamped(o.u, o.u_f, c.neg_torque_limit, c.torque_limit);
-    o.saturated = !(o.u_c == o.u + o.u_f);
-  }
+  o.u_c = control::add_clamped(o.u, o.u_f, c.neg_torque_limit, c.torque_limit);
+  o.saturated = !(o.u_c == o.u + o.u_f);
   return o;
-}
-
-// The tracking law with feed-forward (feedforward.hpp), at delay 0 or (kDelayed) at a delay d >= 1.
-template <typename N, bool kDelayed>
-constexpr LawOutput<typename N::Value> control_law_ff(const LawConfig<N>& c, control::Compensator<N>& compensator,
-                                                      std::int32_t error_counts, typename N::Value velocity_cpw,
-                                                      int v_sign, const LawReference<typename N::Value>& ref) noexcept {
-  return control_law<N, kDelayed, true>(c, compensator, error_counts, velocity_cpw, v_sign, ref);
 }
 
 // The law at a transport delay d >= 1, for a compensator configured with d >= 1 whose delayed() is true
