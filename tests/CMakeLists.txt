@@ -72,3 +72,13 @@ add_test(NAME axis_sim_drift_run COMMAND sh -c "\
 { \"$0\" drift-run --fc 6 --duration 60 --drive-delay-ticks 1 --delay-ticks 1 --coulomb-online 0 --json | grep -qv '\"eq6_held\": 120'; } && \
 { \"$0\" drift-run --move-period 0 2>/dev/null; test $? -eq 2; } && \
 \"$0\" drift-run --help | grep -q -- '--move-period'" $<TARGET_FILE:axis-sim>)
+
+# axis-sim track (docs/tracking.md): the two axes start on the same tick, the report's JSON fields, the paths, the
+# usage errors.
+add_test(NAME axis_sim_track COMMAND sh -c "\
+{ \"$0\" track --radius 2 --feed 2000 --json | grep -q '\"first_stream_tick\":{\"x\":10,\"y\":10}.*\"glitches\":\\[{\"angle_deg\":0.*\"fault\":{\"x\":\"none\",\"y\":\"none\"}'; } && \
+{ \"$0\" track --radius 2 --feed 2000 --numeric fixed --json | grep -q '\"underruns\":0'; } && \
+{ \"$0\" track --path square --side 10 --corner-radius 2 --feed 3000 | grep -q 'contour error: RMS'; } && \
+{ \"$0\" track --direction sideways 2>/dev/null; test $? -eq 2; } && \
+{ \"$0\" track --stream-rate 300 2>/dev/null; test $? -eq 2; } && \
+\"$0\" track --help | grep -q -- '--start-angle'" $<TARGET_FILE:axis-sim>)

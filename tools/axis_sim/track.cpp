@@ -44,13 +44,16 @@ void print_help() {
       "\n"
       "control options (besides every parameter of axis-sim --help; --compensator defaults to proposed-sampled here;\n"
       "the compensator's forces are X's, Y's are scaled by Y's friction, 0.5):\n"
-      "  --plant WORD            rigid | two-mass (the stage's own split and resonances, X 40 Hz, Y 80 Hz)\n"
+      "  --plant WORD            rigid | two-mass: each axis's mass split as in axis-sim run --plant two-mass\n"
+      "                          (--motor-share, --resonance-hz, --damping-ratio; 8/10)\n"
+      "  --mass-scaled-gains 0|1 1: --kp and --kd are for --J (2 kg) and scale with each axis's mass [default 1]\n"
       "  --feedforward 0|1       1: Kd on v_ref - v and u_ff = B v_ref + J a_ref per axis [default 1]\n"
       "  --ff-sign WORD          pd | sum | ff: the signal whose sign picks Table 1's column [default pd]\n"
       "  --stream-rate HZ        setpoints per second, dividing the control rate [default 1000]\n"
       "  --lead-periods N        how many setpoint periods ahead the host sends [default 3, >= 2]\n"
       "  --start-tick N          the tick both streams start on [default 10]\n"
       "  --send-velocity 0|1     circle, square: send velocity and acceleration with each setpoint [default 1]\n"
+      "  --measure WORD          tool | motor: what the report measures on a two-mass axis [default tool: the load]\n"
       "\n"
       "output options:\n"
       "  --json                  the report as one JSON object (fields: docs/tracking.md)\n"
@@ -94,6 +97,7 @@ tools_common::Json report_json(const TrackConfig& tc, const TrackResult& r) {
   j["compensator"] = tc.base.compensator;
   j["plant"] = tc.plant;
   j["numeric"] = tc.base.numeric;
+  j["measure"] = tc.measure_motor ? "motor" : "tool";
   j["feedforward"] = tc.feedforward;
   j["ff_sign"] = tc.ff_sign;
   j["feed_mm_per_min"] = json_number(tc.path.feed_mps * 60000.0, 9);
@@ -187,10 +191,10 @@ int track_main(int argc, char** argv) {
   };
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    static const char* const kOwn[] = {"--path",        "--radius",        "--feed",          "--direction",
-                                       "--start-angle", "--side",          "--corner-radius", "--path-csv",
-                                       "--feedforward", "--ff-sign",       "--stream-rate",   "--lead-periods",
-                                       "--start-tick",  "--send-velocity", "--csv",           "--plot"};
+    static const char* const kOwn[] = {
+        "--path",          "--radius",        "--feed",        "--direction", "--start-angle", "--side",
+        "--corner-radius", "--path-csv",      "--feedforward", "--ff-sign",   "--stream-rate", "--lead-periods",
+        "--start-tick",    "--send-velocity", "--csv",         "--plot",      "--measure"};
     bool own = false;
     for (const char* k : kOwn) own = own || a == k;
     if (!own) {
@@ -210,6 +214,9 @@ int track_main(int argc, char** argv) {
     } else if (a == "--ff-sign") {
       if (v != "pd" && v != "sum" && v != "ff") return fail("--ff-sign must be pd, sum or ff");
       tc.ff_sign = v;
+    } else if (a == "--measure") {
+      if (v != "tool" && v != "motor") return fail("--measure must be tool or motor");
+      tc.measure_motor = v == "motor";
     } else if (a == "--path-csv") {
       path_csv = v;
     } else if (a == "--csv") {
@@ -228,9 +235,11 @@ int track_main(int argc, char** argv) {
       tc.path.side_m = x * 1e-3;
     } else if (a == "--corner-radius") {
       tc.path.corner_radius_m = x * 1e-3;
-    } else if (a == "--feedforward" || a == "--send-velocity") {
+    } else if (a == "--feedforward" || a == "--send-velocity" || a == "--mass-scaled-gains") {
       if (x != 0.0 && x != 1.0) return fail(a + " must be 0 or 1");
-      (a == "--feedforward" ? tc.feedforward : tc.send_velocity) = x != 0.0;
+      (a == "--feedforward"     ? tc.feedforward
+       : a == "--send-velocity" ? tc.send_velocity
+                                : tc.mass_scaled_gains) = x != 0.0;
     } else if (a == "--stream-rate") {
       tc.stream_rate_hz = x;
     } else if (a == "--lead-periods") {

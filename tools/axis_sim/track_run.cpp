@@ -22,9 +22,11 @@ struct AxisRig {
   int next = 0;  // the next setpoint the host sends
   std::uint32_t first_active = 0;
 
-  // The tool's side: the load of a two-mass axis, the one mass of the rigid one (the true position, not the count).
+  // The tool's side: the load of a two-mass axis (or its motor, measure_motor), the one mass of the rigid one (the
+  // true position, not the count).
   [[nodiscard]] double position_m() const {
-    return two_mass != nullptr ? two_mass->body_state(1).x_m : sim->sensed().x_m;
+    if (two_mass != nullptr) return two_mass->body_state(1).x_m;
+    return sim->axis_plant() != nullptr ? sim->axis_plant()->motor().x_m : sim->sensed().x_m;
   }
 };
 
@@ -40,18 +42,24 @@ void setup(AxisRig<N>& rig, const TrackConfig& tc, const sim_hal::AxisPlantSetup
   SimConfig c = tc.base;
   c.plant = s.plant;
   c.plant.max_step_s = tc.base.plant.max_step_s;
-  c.plant_model = "rigid";  // the certificate's model is the rigid one either way
+  if (tc.mass_scaled_gains) {  // the same closed loop on every axis: Kp and Kd in proportion to the axis's mass
+    c.kp *= s.plant.J_kg / tc.base.plant.J_kg;
+    c.kd *= s.plant.J_kg / tc.base.plant.J_kg;
+  }
+  // The two-mass axis of 8/10 (sim_config's plant_model: motor_share, resonance_hz, damping_ratio) on this axis's
+  // mass and friction; the certificate's model is the rigid one either way.
+  c.plant_model = tc.plant;
+  sim_hal::PlantModelParams model = plant_model(c);
+  c.plant_model = "rigid";
   for (double* f : {&c.fo_pos, &c.fo_neg, &c.fu_pos, &c.fu_neg, &c.f_hat_pos, &c.f_hat_neg}) *f *= friction_scale;
   if (const std::string err = check(c); !err.empty()) throw std::invalid_argument(err);
-  sim_hal::PlantModelParams model = s.model;
-  if (tc.plant == "rigid") model.model = sim_hal::PlantModel::rigid;
   model.encoder_side = c.encoder_side == "load" ? sim_hal::EncoderSide::load : sim_hal::EncoderSide::motor;
   sim_hal::SimDriveParams dp;
   dp.metres_per_count = c.encoder_resolution_m;
   dp.torque_limit = c.torque_limit;
   dp.delay_ticks = c.drive_delay_ticks;
   rig.sim = std::make_unique<sim_hal::SimAxis>(c.plant, model, dp);
-  rig.two_mass = dynamic_cast<const sim_hal::StateSpacePlant<2>*>(rig.sim->axis_plant());
+  rig.two_mass = tc.measure_motor ? nullptr : dynamic_cast<const sim_hal::StateSpacePlant<2>*>(rig.sim->axis_plant());
   rig.axis = std::make_unique<firmware::axis::BasicAxis<N>>(rig.sim->drive());
   firmware::axis::AxisParams a = to_axis_params(c);
   a.feedforward.enabled = tc.feedforward;

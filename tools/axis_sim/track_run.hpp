@@ -24,6 +24,8 @@ struct TrackConfig {
   int start_tick = 10;             // both streams start on this tick
   double settle_s = 0.2;           // run on after the path's end
   bool send_velocity = true;       // circle and square: velocities and accelerations with each setpoint
+  bool mass_scaled_gains = true;   // Kp, Kd of base are for base.plant.J_kg: scaled to each axis's mass
+  bool measure_motor = false;      // two-mass: measure the motor's position instead of the tool's (the load)
 };
 
 struct AxisSeries {
