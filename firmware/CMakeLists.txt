@@ -2,6 +2,7 @@
 add_library(axis_firmware STATIC
   src/axis.cpp
   src/axis_feedforward.cpp
+  src/setpoint_stream.cpp
   src/axis_node.cpp
   src/handoff.cpp
   src/ident_regression.cpp

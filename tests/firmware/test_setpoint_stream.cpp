@@ -248,9 +248,18 @@ TEST_CASE("setpoint stream: invalid setpoints and configurations are refused", "
   CHECK(s.push(p) == StreamPush::invalid);
   CHECK(s.counters().invalid == 1);
   p.velocity_cps = 0.0F;
-  p.last = true;
   CHECK(s.push(p) == StreamPush::ok);
   p.sequence = 1;
+  p.position_counts = (1 << 23) + 1;  // a jump the segment's float offsets could not hold to a count
+  CHECK(s.push(p) == StreamPush::invalid);
+  p.position_counts = 1 << 23;
+  p.velocity_cps = 1e10F * 0.9F;  // 9e6 counts per 1 ms period: beyond 2^23
+  CHECK(s.push(p) == StreamPush::invalid);
+  CHECK(s.counters().invalid == 3);
+  p.velocity_cps = 0.0F;
+  p.last = true;
+  CHECK(s.push(p) == StreamPush::ok);
+  p.sequence = 2;
   CHECK(s.push(p) == StreamPush::after_end);
 }
 

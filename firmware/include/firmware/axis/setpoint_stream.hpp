@@ -22,6 +22,8 @@
 //   underrun   the tick needs a segment that is not there: the reference holds the last position it gave, velocity
 //              and acceleration 0 (counted), and after timeout_ticks of holding step() reports timed_out once (the
 //              runner raises the setpoint timeout fault, Fault::host_timeout); a new begin() ends the hold
+//   invalid    a velocity or acceleration not finite or out of range, a step of more than 2^23 counts from the last
+//              setpoint, or a velocity of more than 2^23 counts per period: refused, counted (send it corrected)
 // A setpoint flagged `last` ends the stream at rest on it, without an underrun; so does a begin() queued behind a
 // stream without one, when that stream runs out.
 #pragma once
@@ -31,6 +33,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 
 namespace firmware::axis {
 
@@ -120,7 +123,11 @@ class SetpointStream {
       broken_ = true;
       return StreamPush::late;
     }
-    if (!valid(s)) {
+    // The segment's offsets stay below 2^23 counts, where float is exact to a fraction of a count and the sum with
+    // its base cannot leave the 32-bit range by more than the saturation below catches.
+    const bool step_ok =
+        pending_ == 0 || std::abs(static_cast<std::int64_t>(s.position_counts) - last_position_) <= kMaxStepCounts;
+    if (!valid(s) || !step_ok || !(std::fabs(s.velocity_cps) * period_s() <= static_cast<float>(kMaxStepCounts))) {
       counters_.invalid++;
       return StreamPush::invalid;
     }
@@ -149,6 +156,7 @@ class SetpointStream {
         pending_ = 2;
       }
     }
+    last_position_ = s.position_counts;
     expected_++;
     counters_.accepted++;
     ended_ = s.last;
@@ -199,26 +207,32 @@ class SetpointStream {
             underrun();
             return held_reference();
           }
-          seg_ = *front;
-          pop();
+          seg_ = front;  // evaluated in place: the producer cannot reuse the slot before the pop at its end
         }
         const float s = static_cast<float>(phase_) * inv_period_;
-        const float p = ((seg_.c3 * s + seg_.c2) * s + seg_.c1) * s;
+        const Item& g = *seg_;
+        const float p = ((g.c3 * s + g.c2) * s + g.c1) * s;
         r.active = true;
-        r.position_counts = seg_.p0 + static_cast<std::int32_t>(std::nearbyint(p));
-        r.velocity_cps = ((3.0F * seg_.c3 * s + 2.0F * seg_.c2) * s + seg_.c1) * seg_.to_cps;
-        r.accel_cps2 = seg_.linear_accel ? seg_.a0 + (seg_.a1 - seg_.a0) * s
-                                         : (6.0F * seg_.c3 * s + 2.0F * seg_.c2) * seg_.to_cps * seg_.to_cps_per_c;
+        // Round half away from zero without nearbyint (a libm call on some targets); |p| < 2^26 (push's limits),
+        // and the sum saturates at the count range's ends.
+        const std::int64_t pos = g.p0 + static_cast<std::int64_t>(p >= 0.0F ? static_cast<std::int32_t>(p + 0.5F)
+                                                                            : -static_cast<std::int32_t>(0.5F - p));
+        r.position_counts =
+            static_cast<std::int32_t>(pos > kMaxCount ? kMaxCount : (pos < kMinCount ? kMinCount : pos));
+        r.velocity_cps = ((3.0F * g.c3 * s + 2.0F * g.c2) * s + g.c1) * g.to_cps;
+        r.accel_cps2 =
+            g.linear_accel ? g.a0 + (g.a1 - g.a0) * s : (6.0F * g.c3 * s + 2.0F * g.c2) * g.to_cps * g.to_cps_per_c;
         last_ = r;
         have_last_ = true;
         if (++phase_ == period_) {
           phase_ = 0;
-          if (seg_.last) {  // at rest on the last setpoint: exactly its count
+          if (g.last) {  // at rest on the last setpoint: exactly its count
             state_ = StreamState::finished;
-            last_.position_counts = seg_.p1;
+            last_.position_counts = g.p1;
             last_.velocity_cps = 0.0F;
             last_.accel_cps2 = 0.0F;
           }
+          pop();
         }
         return r;
       }
@@ -341,6 +355,9 @@ class SetpointStream {
   int pending_ = 0;  // 1: a_ waits for its successor; 2: b_ also waits, for its tangent
   Point a_{}, b_{};
   std::uint32_t seen_held_ = 0;
+  std::int32_t last_position_ = 0;  // of the last accepted setpoint
+  static constexpr std::int64_t kMaxStepCounts = std::int64_t{1} << 23;
+  static constexpr std::int64_t kMaxCount = 2147483647, kMinCount = -kMaxCount - 1;
   StreamCounters counters_{};
   // Tick's.
   StreamState state_ = StreamState::idle;
@@ -350,7 +367,7 @@ class SetpointStream {
   std::int32_t timeout_ticks_ = 0;
   std::int32_t phase_ = 0;
   std::int32_t hold_ticks_ = 0;
-  Item seg_{};
+  const Item* seg_ = nullptr;  // the segment being interpolated, in its ring slot
   StreamReference last_{};
   bool have_last_ = false;
 };
