@@ -216,6 +216,28 @@ def host_parsers():
         write('fuzz_host_parsers', name, data)
 
 
+def stream():
+    def begin(offset, period, timeout, first=0):
+        return u8(0, offset, period, timeout) + u16(first)
+
+    def push(seq, pos, vel=None, acc=None, last=False):
+        flags = 1 | (0x10 if vel is not None else 0) | (0x20 if acc is not None else 0) | (0x40 if last else 0)
+        return u8(flags) + u16(seq) + u16(pos + 32768) + f32(vel or 0.0) + f32(acc or 0.0)
+
+    step = u8(3)
+    circle = begin(1, 1, 10) + b''.join(push(i, 10 * i, 10000.0) for i in range(4)) + step * 3
+    seeds = {
+        'circle_float': u8(0, 0) + circle + b''.join(push(i, 10 * i, 10000.0) + step for i in range(4, 30)),
+        'catmull_rom_fixed': u8(1, 0) + begin(2, 3, 5) + b''.join(push(i, i * i) for i in range(6)) + step * 30,
+        'gap_then_hold': u8(0, 1) + begin(0, 1, 3) + push(0, 0, 0.0) + push(1, 5, 5000.0) + push(3, 9) + step * 12,
+        'overrun': u8(1, 2) + begin(0, 2, 4) + b''.join(push(i, i, 500.0) for i in range(12)) + step * 20,
+        'nan_and_abort': u8(0, 0) + begin(0, 1, 2) + push(0, 0, float('nan')) + push(0, 0, 1.0, float('inf')) +
+        u8(2) + step * 4 + begin(0, 1, 2) + push(0, 7, 0.0, 0.0, True) + step * 5,
+    }
+    for name, data in seeds.items():
+        write('fuzz_stream', name, data)
+
+
 if __name__ == '__main__':
     protocol()
     node()
@@ -224,3 +246,4 @@ if __name__ == '__main__':
     error_frame()
     params()
     host_parsers()
+    stream()
