@@ -78,6 +78,7 @@ add_test(NAME axis_sim_drift_run COMMAND sh -c "\
 add_test(NAME axis_sim_track COMMAND sh -c "\
 { \"$0\" track --radius 2 --feed 2000 --json | grep -q '\"first_stream_tick\":{\"x\":10,\"y\":10}.*\"glitches\":\\[{\"angle_deg\":0.*\"fault\":{\"x\":\"none\",\"y\":\"none\"}'; } && \
 { \"$0\" track --radius 2 --feed 2000 --numeric fixed --json | grep -q '\"underruns\":0'; } && \
+{ \"$0\" track --radius 2 --mass-scaled-gains 0 --fs-equals-fc 1 --measure motor --json | grep -q '\"measure\":\"motor\",\"fs_equals_fc\":true'; } && \
 { \"$0\" track --path square --side 10 --corner-radius 2 --feed 3000 | grep -q 'contour error: RMS'; } && \
 { \"$0\" track --direction sideways 2>/dev/null; test $? -eq 2; } && \
 { \"$0\" track --stream-rate 300 2>/dev/null; test $? -eq 2; } && \

@@ -54,6 +54,7 @@ void print_help() {
       "  --start-tick N          the tick both streams start on [default 10]\n"
       "  --send-velocity 0|1     circle, square: send velocity and acceleration with each setpoint [default 1]\n"
       "  --measure WORD          tool | motor: what the report measures on a two-mass axis [default tool: the load]\n"
+      "  --fs-equals-fc 0|1      experiment: the stage's break-away friction equal to its Coulomb friction [0]\n"
       "\n"
       "output options:\n"
       "  --json                  the report as one JSON object (fields: docs/tracking.md)\n"
@@ -98,6 +99,7 @@ tools_common::Json report_json(const TrackConfig& tc, const TrackResult& r) {
   j["plant"] = tc.plant;
   j["numeric"] = tc.base.numeric;
   j["measure"] = tc.measure_motor ? "motor" : "tool";
+  j["fs_equals_fc"] = tc.fs_equals_fc;
   j["feedforward"] = tc.feedforward;
   j["ff_sign"] = tc.ff_sign;
   j["feed_mm_per_min"] = json_number(tc.path.feed_mps * 60000.0, 9);
@@ -136,8 +138,11 @@ tools_common::Json report_json(const TrackConfig& tc, const TrackResult& r) {
 
 void print_table(const TrackConfig& tc, const TrackResult& r) {
   const double c = r.count_m;
-  std::printf("axis-sim track: %s, feed %g mm/min, %s plant, %s, %s, feed-forward %s (sign of %s), 1 count = %g um\n",
-              tc.path.kind.c_str(), tc.path.feed_mps * 60000.0, tc.plant.c_str(), tc.base.compensator.c_str(),
+  const std::string feed = tc.path.kind == "csv"
+                               ? std::string()
+                               : ", feed " + std::to_string(std::lround(tc.path.feed_mps * 60000.0)) + " mm/min";
+  std::printf("axis-sim track: %s%s, %s plant, %s, %s, feed-forward %s (sign of %s), 1 count = %g um\n",
+              tc.path.kind.c_str(), feed.c_str(), tc.plant.c_str(), tc.base.compensator.c_str(),
               tc.base.numeric.c_str(), tc.feedforward ? "on" : "off", tc.ff_sign.c_str(), c * 1e6);
   std::printf("  streams started on tick %u (x) and %u (y)\n", r.first_stream_tick_x, r.first_stream_tick_y);
   if (tc.path.kind == "circle") {
@@ -194,7 +199,8 @@ int track_main(int argc, char** argv) {
     static const char* const kOwn[] = {
         "--path",          "--radius",        "--feed",        "--direction", "--start-angle", "--side",
         "--corner-radius", "--path-csv",      "--feedforward", "--ff-sign",   "--stream-rate", "--lead-periods",
-        "--start-tick",    "--send-velocity", "--csv",         "--plot",      "--measure"};
+        "--start-tick",    "--send-velocity", "--csv",         "--plot",      "--measure",     "--mass-scaled-gains",
+        "--fs-equals-fc"};
     bool own = false;
     for (const char* k : kOwn) own = own || a == k;
     if (!own) {
@@ -235,11 +241,13 @@ int track_main(int argc, char** argv) {
       tc.path.side_m = x * 1e-3;
     } else if (a == "--corner-radius") {
       tc.path.corner_radius_m = x * 1e-3;
-    } else if (a == "--feedforward" || a == "--send-velocity" || a == "--mass-scaled-gains") {
+    } else if (a == "--feedforward" || a == "--send-velocity" || a == "--mass-scaled-gains" || a == "--fs-equals-fc") {
       if (x != 0.0 && x != 1.0) return fail(a + " must be 0 or 1");
-      (a == "--feedforward"     ? tc.feedforward
-       : a == "--send-velocity" ? tc.send_velocity
-                                : tc.mass_scaled_gains) = x != 0.0;
+      bool& flag = a == "--feedforward"         ? tc.feedforward
+                   : a == "--send-velocity"     ? tc.send_velocity
+                   : a == "--mass-scaled-gains" ? tc.mass_scaled_gains
+                                                : tc.fs_equals_fc;
+      flag = x != 0.0;
     } else if (a == "--stream-rate") {
       tc.stream_rate_hz = x;
     } else if (a == "--lead-periods") {

@@ -41,6 +41,10 @@ template <typename N>
 void setup(AxisRig<N>& rig, const TrackConfig& tc, const sim_hal::AxisPlantSetup& s, double friction_scale) {
   SimConfig c = tc.base;
   c.plant = s.plant;
+  if (tc.fs_equals_fc) {  // an experiment: the stage's friction without its break-away hump
+    c.plant.friction.fs_pos_N = c.plant.friction.fc_pos_N;
+    c.plant.friction.fs_neg_N = c.plant.friction.fc_neg_N;
+  }
   c.plant.max_step_s = tc.base.plant.max_step_s;
   if (tc.mass_scaled_gains) {  // the same closed loop on every axis: Kp and Kd in proportion to the axis's mass
     c.kp *= s.plant.J_kg / tc.base.plant.J_kg;

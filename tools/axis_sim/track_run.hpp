@@ -26,6 +26,7 @@ struct TrackConfig {
   bool send_velocity = true;       // circle and square: velocities and accelerations with each setpoint
   bool mass_scaled_gains = true;   // Kp, Kd of base are for base.plant.J_kg: scaled to each axis's mass
   bool measure_motor = false;      // two-mass: measure the motor's position instead of the tool's (the load)
+  bool fs_equals_fc = false;       // experiment: each axis's break-away friction set to its Coulomb friction
 };
 
 struct AxisSeries {
