@@ -149,3 +149,34 @@ TEST_CASE("axis-sim track: both axes start on the same tick and follow the circl
   const TrackResult best = run_track(tc);
   CHECK(best.circle.max_glitch_m * 5.0 < none.circle.max_glitch_m);
 }
+
+TEST_CASE("axis-sim track: the feed-forward takes the lag out of the contour at high feed", "[track][closed-loop]") {
+  TrackConfig tc;
+  tc.base.compensator = "proposed-sampled";
+  tc.path.radius_m = 0.005;
+  tc.path.feed_mps = 5000.0 / 60000.0;
+  const TrackResult on = run_track(tc);
+  tc.feedforward = false;
+  const TrackResult off = run_track(tc);
+  // Without it the PD lags the circle (the radius shrinks and the RMS error grows); measured 7.6 vs 35 counts at
+  // r = 25 mm (docs/tracking.md): a factor 2 is the claim tested.
+  CHECK(on.circle.rms_contour_error_m * 2.0 < off.circle.rms_contour_error_m);
+  CHECK(std::fabs(on.circle.mean_radius_deviation_m) < std::fabs(off.circle.mean_radius_deviation_m));
+}
+
+TEST_CASE("axis-sim track: with f_s = f_c a tight bracket takes the glitch to a few counts", "[track][closed-loop]") {
+  TrackConfig tc;
+  tc.base.compensator = "proposed";
+  tc.base.fo_pos = tc.base.fo_neg = 10.2;
+  tc.base.fu_pos = tc.base.fu_neg = 9.8;
+  tc.base.coulomb_online = 0;
+  tc.fs_equals_fc = true;
+  tc.path.radius_m = 0.025;
+  tc.path.feed_mps = 5000.0 / 60000.0;
+  const TrackResult tight = run_track(tc);
+  tc.base.fo_pos = tc.base.fo_neg = 19.5;
+  tc.base.fu_pos = tc.base.fu_neg = 5.0;
+  const TrackResult wide = run_track(tc);
+  CHECK(tight.circle.max_glitch_m < 3e-6);  // measured 1.4 counts
+  CHECK(tight.circle.max_glitch_m * 5.0 < wide.circle.max_glitch_m);
+}
