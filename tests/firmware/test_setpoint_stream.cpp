@@ -317,3 +317,46 @@ TEST_CASE("setpoint stream: on the axis, an underrun then the timeout leave a bo
   CHECK(axis.fault() == Fault::host_timeout);
   CHECK(d.command() == 0.0);
 }
+
+TEST_CASE("setpoint stream: a stream of one setpoint goes there and finishes", "[stream]") {
+  SetpointStream<8> s;
+  start(s, 4, 1);
+  StreamSetpoint p;
+  p.position_counts = 123;
+  p.last = true;
+  REQUIRE(s.push(p) == StreamPush::ok);
+  for (std::uint32_t tick = 1; tick <= 10; ++tick) {
+    const StreamReference r = s.step(tick);
+    CHECK(r.active);
+    CHECK(r.position_counts == 123);
+  }
+  CHECK(s.state() == StreamState::finished);
+  CHECK(s.counters().underruns == 0);
+}
+
+TEST_CASE("setpoint stream: abort then begin before the next tick: the new stream runs", "[stream][faults]") {
+  SetpointStream<16> s;
+  start(s, 1, 1);
+  for (int i = 0; i < 4; ++i) {
+    StreamSetpoint p;
+    p.sequence = static_cast<std::uint16_t>(i);
+    p.position_counts = 1000 + i;
+    p.has_velocity = true;
+    p.velocity_cps = 1000.0F;
+    REQUIRE(s.push(p) == StreamPush::ok);
+  }
+  CHECK(s.step(1).position_counts == 1000);
+  s.abort();  // the rest of the old stream goes; what follows stays
+  StreamConfig c;
+  c.start_tick = 2;
+  c.period_ticks = 1;
+  REQUIRE(s.begin(c) == StreamPush::ok);
+  StreamSetpoint q;
+  q.position_counts = 50;
+  q.last = true;
+  REQUIRE(s.push(q) == StreamPush::ok);
+  const StreamReference r = s.step(2);
+  CHECK(r.position_counts == 50);
+  CHECK(s.step(3).position_counts == 50);
+  CHECK(s.counters().underruns == 0);
+}

@@ -141,6 +141,7 @@ class SetpointStream {
       x.tangent_known = true;  // the first setpoint: its velocity, or 0 (at rest)
       a_ = x;
       pending_ = 1;
+      if (s.last) emit(x, x, true);  // a stream of one setpoint: go there and stay
     } else {
       if (pending_ == 2) {  // b_'s tangent by Catmull-Rom, now that its successor is here
         b_.tangent = 0.5F * static_cast<float>(static_cast<std::int64_t>(x.position) - a_.position);
@@ -163,8 +164,10 @@ class SetpointStream {
     return StreamPush::ok;
   }
 
-  // Main loop: drops the stream, queued segments included, at the next tick (the reference holds where it is).
+  // Main loop: drops the stream, what it has queued included, at the next tick (the reference holds where it is). A
+  // begin() after it starts a new stream that the drop does not touch: only what was queued before the abort goes.
   void abort() noexcept {
+    abort_upto_.store(head_.load(std::memory_order_relaxed), std::memory_order_relaxed);
     abort_.store(true, std::memory_order_release);
     started_ = false;
   }
@@ -172,8 +175,8 @@ class SetpointStream {
   // Tick: the reference of this tick (numbered as the axis's telemetry().tick). Bounded: at most one pop.
   StreamReference step(std::uint32_t tick) noexcept {
     if (abort_.load(std::memory_order_acquire)) [[unlikely]] {
-      tail_.store(head_.load(std::memory_order_acquire), std::memory_order_release);
-      abort_.store(false, std::memory_order_release);
+      abort_.store(false, std::memory_order_relaxed);
+      tail_.store(abort_upto_.load(std::memory_order_relaxed), std::memory_order_release);
       if (state_ != StreamState::idle) state_ = StreamState::finished;
     }
     StreamReference r;
@@ -344,6 +347,7 @@ class SetpointStream {
   std::atomic<std::uint32_t> head_{0};  // the main loop's
   std::atomic<std::uint32_t> tail_{0};  // the tick's
   std::atomic<bool> abort_{false};
+  std::atomic<std::uint32_t> abort_upto_{0};  // the head when abort() was called: the tick drops up to there
   std::atomic<std::uint32_t> held_epoch_{0};  // bumped by each underrun: a push after it is late
   std::atomic<std::uint32_t> underruns_{0};
   std::atomic<std::uint32_t> timeouts_{0};
