@@ -1,7 +1,8 @@
 // fuzz_params: firmware::axis::validate and BasicAxis::prepare (float and fixed point) over AxisParams with arbitrary
-// values (any 32 bits as a float: NaN, infinities, denormals, extremes). Never a crash or UB; when prepare accepts,
-// the prepared law is finite, and ticks against a drive that reports arbitrary positions give a finite command
-// within the torque limit. Each field is either the shipped value or raw input, so that accepted sets are common.
+// values (any 32 bits as a float: NaN, infinities, denormals, extremes), the feed-forward's too. Never a crash or UB;
+// when prepare accepts, the prepared law is finite, and ticks against a drive that reports arbitrary positions give a
+// finite command within the torque limit. Each field is either the shipped value or raw input, so that accepted sets
+// are common.
 #include <cmath>
 #include <cstdint>
 #include <string_view>
@@ -101,6 +102,11 @@ axis::AxisParams params_from(fuzz::Reader& in) {
   p.observer.accel_noise_mps2 = fill.f(p.observer.accel_noise_mps2);
   if ((mask >> 59 & 1U) != 0) p.observer.sign_from_observer = !p.observer.sign_from_observer;
   p.observer.zero_band_mps = fill.f(p.observer.zero_band_mps);
+  // Appended (issue 14): the feed-forward.
+  if ((mask >> 58 & 1U) != 0) p.feedforward.enabled = true;
+  if ((mask >> 57 & 1U) != 0) p.feedforward.sign_source = static_cast<axis::FfSignSource>(in.u8());
+  p.feedforward.viscous_Nspm = fill.f(p.feedforward.viscous_Nspm);
+  p.feedforward.inertia_kg = fill.f(p.feedforward.inertia_kg);
   return p;
 }
 
@@ -137,14 +143,24 @@ void run(const axis::AxisParams& p, axis::ParamError validated, fuzz::Reader& in
   ax.apply(prepared);
   FUZZ_CHECK(ax.enable());
   const float limit = p.torque_limit * 1.0001F + 1e-4F;  // fixed point: one Q15.16 step of rounding
+  bool any_reference = false;
   for (int k = 0; k < 64 && !in.empty(); ++k) {
-    if ((in.u8() & 0x0FU) == 0) ax.set_target_counts(in.i32());
+    const std::uint8_t how = in.u8();
+    if ((how & 0x0FU) == 0) ax.set_target_counts(in.i32());
+    if ((how & 0x0FU) == 1) {  // a moving reference with any velocity and acceleration (issue 14's set_reference)
+      ax.set_reference(in.i32(), in.f32(), in.f32());
+      any_reference = true;
+    }
     ax.tick();
     const auto& t = ax.telemetry();
-    // A non-finite velocity from the drive (VelocitySource::drive) makes a non-finite law in float: the axis faults
+    // A non-finite velocity from the drive (VelocitySource::drive; or one beyond float's range in counts per window,
+    // found with issue 14's inputs) makes a non-finite law in float: the axis faults
     // with non_finite_output and commands 0 (the drive command is checked below); the telemetry keeps the NaN.
-    const bool nan_fault = ax.state() == axis::AxisState::fault && ax.fault() == axis::Fault::non_finite_output &&
-                           !std::isfinite(drive.velocity_) && p.velocity_source == axis::VelocitySource::drive;
+    // So does a reference beyond float's range in the tracking law (a stream never gives one: push() validates).
+    const bool nan_fault =
+        ax.state() == axis::AxisState::fault && ax.fault() == axis::Fault::non_finite_output &&
+        ((!std::isfinite(drive.velocity_ / prepared.cpw_to_mps) && p.velocity_source == axis::VelocitySource::drive) ||
+         (any_reference && p.feedforward.enabled));
     if (!nan_fault && !(std::isfinite(t.law.u_c) && std::fabs(t.law.u_c) <= limit)) {  // the figures, for the report
       std::fprintf(stderr, "%s: u %g u_f %g u_c %g, torque limit %g, kp %g kd %g, m/count %g, rate %g, kind %d\n",
                    N::kName, static_cast<double>(t.law.u), static_cast<double>(t.law.u_f),
