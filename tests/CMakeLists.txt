@@ -82,4 +82,5 @@ add_test(NAME axis_sim_track COMMAND sh -c "\
 { \"$0\" track --path square --side 10 --corner-radius 2 --feed 3000 | grep -q 'contour error: RMS'; } && \
 { \"$0\" track --direction sideways 2>/dev/null; test $? -eq 2; } && \
 { \"$0\" track --stream-rate 300 2>/dev/null; test $? -eq 2; } && \
+\"$0\" --help | grep -q '^  track ' && \
 \"$0\" track --help | grep -q -- '--start-angle'" $<TARGET_FILE:axis-sim>)

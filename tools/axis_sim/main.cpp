@@ -36,6 +36,8 @@ void print_help() {
       "  identify  the firmware's friction identification against the simulated plant (identify --help)\n"
       "  drift-run a long run of moves on a plant whose friction drifts: what the law's estimates follow\n"
       "            (drift-run --help)\n"
+      "  track     the XY stage's two axes following a streamed circle, rounded square or CSV path: the\n"
+      "            circular test's report (track --help, docs/tracking.md)\n"
       "  help      this text\n"
       "\n"
       "output options:\n"
