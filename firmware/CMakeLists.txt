@@ -1,6 +1,8 @@
 # The portable firmware core: no OS, no heap, no exceptions, no RTTI, no I/O in the tick.
 add_library(axis_firmware STATIC
   src/axis.cpp
+  src/axis_feedforward.cpp
+  src/setpoint_stream.cpp
   src/axis_node.cpp
   src/friction_map.cpp
   src/friction_table.cpp

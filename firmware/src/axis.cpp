@@ -73,6 +73,9 @@ bool fits_number_type(const AxisParams& p) noexcept {
     const float kp = p.gains.kp * p.metres_per_count;
     const float kd = p.gains.kd * p.metres_per_count * p.control_rate_hz / window;
     const auto& c = p.compensator;
+    const float kv_ff = p.feedforward.viscous_Nspm * p.metres_per_count * p.control_rate_hz / window;
+    const float ka_ff = p.feedforward.inertia_kg * p.metres_per_count * p.control_rate_hz * p.control_rate_hz;
+    if (p.feedforward.enabled && !(kv_ff < 127.0F && ka_ff < 127.0F)) return false;
     float largest_force = p.torque_limit;
     for (float f : {c.conventional_f_pos, c.conventional_f_neg, c.fo_pos, c.fo_neg, c.fu_pos, c.fu_neg, p.u_zero_band,
                     c.breakaway_margin_N, c.breakaway_backoff_N, c.breakaway_ceiling_ratio * c.fo_pos,
@@ -117,6 +120,14 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   out.law.torque_limit = N::value(p.torque_limit);
   out.law.neg_torque_limit = N::value(-p.torque_limit);
   out.cpw_to_mps = p.metres_per_count * p.control_rate_hz / window;
+  // Feed-forward (feedforward.hpp): the model's force per reference velocity and acceleration, in the law's units.
+  out.feedforward = p.feedforward.enabled;
+  out.law.kv_ff_per_cpw = N::gain(p.feedforward.viscous_Nspm * p.metres_per_count * p.control_rate_hz / window);
+  out.law.ka_ff_per_cpt2 =
+      N::gain(p.feedforward.inertia_kg * p.metres_per_count * p.control_rate_hz * p.control_rate_hz);
+  out.law.ff_sign_source = p.feedforward.sign_source;
+  out.cps_to_cpw = window / p.control_rate_hz;
+  out.cps2_to_cpt2 = 1.0F / (p.control_rate_hz * p.control_rate_hz);
   out.compensator.configure(p.compensator, p.control_rate_hz, 1.0F / out.cpw_to_mps, p.stability.delay_ticks,
                             p.friction_table.enabled ? p.friction_table.margin_N : -1.0F, p.friction_table.fu_fraction);
   out.delayed = out.compensator.delayed();
@@ -158,6 +169,11 @@ void BasicAxis<N>::apply(const Prepared& c) noexcept {
   table_on_ = c.params.friction_table.enabled;
   table_lo_ = std::numeric_limits<std::int32_t>::max();  // read at the first closed-loop tick
   table_hi_ = std::numeric_limits<std::int32_t>::min();
+  feedforward_ = c.feedforward;
+  delayed_point_ = delayed_ && !feedforward_;
+  cps_to_cpw_ = c.cps_to_cpw;
+  cps2_to_cpt2_ = c.cps2_to_cpt2;
+  ref_ = {};
   fault_ticks_ = c.faults;
   following_error_ = {};
   stall_ = {};
@@ -185,6 +201,7 @@ bool BasicAxis<N>::enable() noexcept {
   stop_identification(IdentAbort::commanded);
   if (state_ == AxisState::enabled || state_ == AxisState::enabling) return true;
   hold_on_next_tick_ = true;
+  ref_ = {};  // the hold has no reference velocity
   compensator_.reset();
   coulomb_.reset();  // the loop was open: no slide continues across it
   following_error_ = {};
@@ -440,9 +457,11 @@ void BasicAxis<N>::tick() noexcept {
   // code. Each path ends in the same command step, so that the law's output stays in registers on either.
   const auto command = [this, v_sign](const LawOutput<V>& out) {
     telemetry_.law = {N::to_float(out.u), N::to_float(out.u_f), N::to_float(out.u_c), out.u_sign, out.saturated};
-    if (!std::isfinite(telemetry_.law.u_c)) {  // only float can get here; fixed point saturates
-      enter_fault(Fault::non_finite_output);
-      return;
+    if constexpr (!std::is_same_v<N, control::FixedNumeric>) {  // fixed point saturates: always finite
+      if (!std::isfinite(telemetry_.law.u_c)) {
+        enter_fault(Fault::non_finite_output);
+        return;
+      }
     }
     // Stall: full command and no motion. Position is all hal::Feedback has, so a frozen encoder under full command is
     // the same observable, and calls for the same reaction.
@@ -459,8 +478,11 @@ void BasicAxis<N>::tick() noexcept {
   if (table_on_ && (fb.position_counts < table_lo_ || fb.position_counts > table_hi_)) [[unlikely]] {
     refresh_table(fb.position_counts);
   }
-  if (delayed_) [[unlikely]] {
+  // One test on the CAN path (delayed, no feed-forward), two on the others.
+  if (delayed_point_) [[unlikely]] {
     command(control_law_delayed(law_, compensator_, e, velocity, v_sign));
+  } else if (feedforward_) [[unlikely]] {  // tracking (feedforward.hpp): out of line, the point-to-point law unchanged
+    command(feedforward_law(e, velocity, v_sign));
   } else {
     command(control_law(law_, compensator_, e, velocity, v_sign));
   }

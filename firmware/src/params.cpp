@@ -10,6 +10,16 @@ namespace {
 
 bool in_range(float x, float lo, float hi) noexcept { return std::isfinite(x) && x >= lo && x <= hi; }
 
+ParamError validate_feedforward(const FeedForwardParams& f) noexcept {
+  if (!in_range(f.viscous_Nspm, 0.0F, 1e6F) || !in_range(f.inertia_kg, 0.0F, 1e6F)) return ParamError::feedforward;
+  switch (f.sign_source) {
+    case FfSignSource::pd:
+    case FfSignSource::sum:
+    case FfSignSource::feedforward: return ParamError::ok;
+  }
+  return ParamError::feedforward;
+}
+
 }  // namespace
 
 const char* to_string(ParamError e) noexcept {
@@ -50,6 +60,9 @@ const char* to_string(ParamError e) noexcept {
     case ParamError::friction_table:
       return "friction table: cells in [1, 64], cell_counts in [1, 1e8], its end inside the 32-bit count range, the "
              "margin and every used node's f_s and f_c in [0, 1e6] N";
+    case ParamError::feedforward:
+      return "feed-forward: viscous_Nspm and inertia_kg must be finite and in [0, 1e6], sign_source pd, sum or "
+             "feedforward";
     case ParamError::velocity_observer:
       return "velocity observer: accel_noise_mps2 must be finite and in (0, 1e6] m/s^2, zero_band_mps in [0, 1e6], "
              "and the tracking index sigma_a*T^2/(metres_per_count*sqrt(1/12)) in [1e-4, 1e3]";
@@ -94,6 +107,7 @@ ParamError validate(const AxisParams& p) noexcept {
     return ParamError::coulomb_estimate;
   }
   if (!control::friction_table_valid(p.friction_table)) return ParamError::friction_table;
+  if (const ParamError e = validate_feedforward(p.feedforward); e != ParamError::ok) return e;
   if (!in_range(p.u_zero_band, 0.0F, 1e6F)) return ParamError::u_zero_band;
   if (p.target_band_counts < 0 || p.target_band_counts > 1000000) return ParamError::target_band;
   if (!in_range(p.torque_limit, 1e-9F, 1e6F)) return ParamError::torque_limit;

@@ -259,6 +259,7 @@ TEST_CASE("wire contract: axis state, fault and ParamError", "[wire]") {
       {ParamError::velocity_observer, 22, "velocity_observer"},
       {ParamError::coulomb_estimate, 23, "coulomb_estimate"},
       {ParamError::friction_table, 24, "friction_table"},
+      {ParamError::feedforward, 25, "feedforward"},
   };
   check_table(errors,
               [](int raw) { return std::string(axis::to_string(static_cast<ParamError>(raw))) != "unknown error"; });

@@ -15,7 +15,11 @@ add_library(axis_sim_lib STATIC
   sweep_report.cpp
   sweep_run.cpp
   sweep_stats.cpp
-  table_file.cpp)
+  table_file.cpp
+  track.cpp
+  track_metrics.cpp
+  track_path.cpp
+  track_run.cpp)
 target_include_directories(axis_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)
 target_link_libraries(axis_sim_lib PUBLIC axis_firmware axis_sim_hal axis_tool_common Threads::Threads)

@@ -15,6 +15,7 @@
 #include "report.hpp"
 #include "scenario.hpp"
 #include "sweep.hpp"
+#include "track.hpp"
 
 namespace {
 
@@ -37,6 +38,8 @@ void print_help() {
       "  drift-run a long run of moves on a plant whose friction drifts: what the law's estimates follow\n"
       "            (drift-run --help)\n"
       "  friction-map the friction table's calibration pass against the simulated plant (friction-map --help)\n"
+      "  track     the XY stage's two axes following a streamed circle, rounded square or CSV path: the\n"
+      "            circular test's report (track --help, docs/tracking.md)\n"
       "  help      this text\n"
       "\n"
       "output options:\n"
@@ -125,6 +128,7 @@ int main(int argc, char** argv) {
   if (cmd == "identify") return axis_sim::identify_main(argc, argv);
   if (cmd == "drift-run") return axis_sim::drift_run_main(argc, argv);
   if (cmd == "friction-map") return axis_sim::friction_map_main(argc, argv);
+  if (cmd == "track") return axis_sim::track_main(argc, argv);
   if (tools_common::wants_help(argc, argv, 2)) {
     print_help();
     return 0;

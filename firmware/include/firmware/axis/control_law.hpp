@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "firmware/axis/feedforward.hpp"
 #include "firmware/control/compensators.hpp"
 #include "firmware/control/numeric.hpp"
 #include "firmware/control/pd.hpp"
@@ -21,6 +22,10 @@ struct LawConfig {
   std::int32_t target_band_counts = 0;  // > 0: |e| <= band counts as u = 0 for the compensator
   typename N::Value torque_limit{};
   typename N::Value neg_torque_limit{};  // -torque_limit
+  // Feed-forward (feedforward.hpp; read only by control_law_ff): u_ff = kv_ff*v_ref + ka_ff*a_ref.
+  typename N::Gain kv_ff_per_cpw{};   // viscous_Nspm * metres_per_count * control_rate / window_ticks
+  typename N::Gain ka_ff_per_cpt2{};  // inertia_kg * metres_per_count * control_rate^2
+  FfSignSource ff_sign_source = FfSignSource::pd;
 };
 
 template <typename V>

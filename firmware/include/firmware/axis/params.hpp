@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "firmware/axis/feedforward.hpp"
 #include "firmware/control/compensators.hpp"
 #include "firmware/control/friction_table.hpp"
 #include "firmware/control/pd.hpp"
@@ -83,6 +84,7 @@ struct AxisParams {
   PlantModel plant{};
   StabilitySettings stability{};
   FaultLimits faults{};
+  FeedForwardParams feedforward{};  // tracking (issue 14, feedforward.hpp): off by default
 };
 
 // Why a parameter set was refused. The previous parameters stay in force.
@@ -119,6 +121,8 @@ enum class ParamError : std::uint8_t {
   coulomb_estimate = 23,      // coulomb_margin_N or coulomb_rise_N not finite or outside [0, 1e6] N
   friction_table = 24,        // enabled with cells outside [1, 64], cell_counts outside [1, 1e8], its end beyond the
                               // 32-bit count range, or a margin or used node's value not finite or outside [0, 1e6] N
+  feedforward = 25,           // feedforward.viscous_Nspm or inertia_kg not finite or outside [0, 1e6], or an
+                              // unknown sign_source
 };
 
 const char* to_string(ParamError e) noexcept;
