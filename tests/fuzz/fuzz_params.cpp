@@ -3,6 +3,7 @@
 // when prepare accepts, the prepared law is finite, and ticks against a drive that reports arbitrary positions give a
 // finite command within the torque limit. Each field is either the shipped value or raw input, so that accepted sets
 // are common.
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <string_view>
@@ -107,6 +108,25 @@ axis::AxisParams params_from(fuzz::Reader& in) {
   if ((mask >> 57 & 1U) != 0) p.feedforward.sign_source = static_cast<axis::FfSignSource>(in.u8());
   p.feedforward.viscous_Nspm = fill.f(p.feedforward.viscous_Nspm);
   p.feedforward.inertia_kg = fill.f(p.feedforward.inertia_kg);
+  // Appended (9/10): the friction table, its geometry and margins from the input, four of its values anywhere.
+  if ((mask >> 56 & 1U) != 0) {
+    auto& t = p.friction_table;
+    t.enabled = true;
+    t.start_counts = fill.i(-5000);
+    t.cell_counts = fill.i(1000);
+    t.cells = fill.i(10);
+    t.margin_N = fill.f(t.margin_N);
+    t.fu_fraction = fill.f(t.fu_fraction);
+    for (std::size_t k = 0; k < t.fs_pos_N.size(); ++k) {
+      t.fs_pos_N[k] = t.fs_neg_N[k] = 13.0F;
+      t.fc_pos_N[k] = t.fc_neg_N[k] = 10.0F;
+    }
+    for (int k = 0; k < 4; ++k) {
+      const auto node = static_cast<std::size_t>(in.u8() % t.fs_pos_N.size());
+      auto* v = std::array<float*, 4>{&t.fs_pos_N[node], &t.fs_neg_N[node], &t.fc_pos_N[node], &t.fc_neg_N[node]}[k];
+      *v = in.f32();
+    }
+  }
   return p;
 }
 
