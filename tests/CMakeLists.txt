@@ -73,6 +73,16 @@ add_test(NAME axis_sim_drift_run COMMAND sh -c "\
 { \"$0\" drift-run --move-period 0 2>/dev/null; test $? -eq 2; } && \
 \"$0\" drift-run --help | grep -q -- '--move-period'" $<TARGET_FILE:axis-sim>)
 
+# axis-sim friction-map (9/10, docs/compensation.md "The friction table"): the pass calibrates within 5 % at every node
+# with the torque noise on, writes a table that run reads back and uses, and refuses bad usage.
+add_test(NAME axis_sim_friction_map COMMAND sh -c "\
+t=$(mktemp) && \
+{ \"$0\" friction-map --json --write-table \"$t\" | grep -q '\"status\": \"done\".*\"within_5pct\": true'; } && \
+{ \"$0\" run --compensator proposed-sampled --friction-table \"$t\" --friction-position-ripple 0.2 --friction-position-period 0.02 --json | grep -q 'proposed-sampled'; } && \
+{ \"$0\" friction-map --map-cells 65 2>/dev/null; test $? -eq 2; } && \
+{ \"$0\" run --friction-table /nonexistent 2>/dev/null; test $? -eq 2; } && \
+\"$0\" friction-map --help | grep -q -- '--write-table' && rm -f \"$t\"" $<TARGET_FILE:axis-sim>)
+
 # axis-sim track (docs/tracking.md): the two axes start on the same tick, the report's JSON fields, the paths, the
 # usage errors.
 add_test(NAME axis_sim_track COMMAND sh -c "\
