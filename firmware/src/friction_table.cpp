@@ -14,12 +14,19 @@ struct Cell {
   int i = 0;       // node i .. i + 1
   float t = 0.0F;  // 0 at node i, 1 at node i + 1
 };
+// Inside the span, rel < cells * cell_counts <= 2^32 - 1 (validated: both ends in the 32-bit count range), so the
+// division is a 32-bit one: the Cortex-M4 has it in hardware, a 64-bit one is a library call (docs/fixed-point.md).
+std::uint32_t cell_index(std::int64_t rel, std::int32_t cell_counts) noexcept {
+  return static_cast<std::uint32_t>(rel) / static_cast<std::uint32_t>(cell_counts);
+}
+
 Cell cell_of(const FrictionTableParams& t, std::int32_t position_counts) noexcept {
   const std::int64_t rel = static_cast<std::int64_t>(position_counts) - t.start_counts;
   if (rel <= 0) return {0, 0.0F};
-  const std::int64_t i = rel / t.cell_counts;
-  if (i >= t.cells) return {t.cells - 1, 1.0F};
-  return {static_cast<int>(i), static_cast<float>(rel - i * t.cell_counts) / static_cast<float>(t.cell_counts)};
+  if (rel >= std::int64_t{t.cells} * t.cell_counts) return {t.cells - 1, 1.0F};
+  const std::uint32_t i = cell_index(rel, t.cell_counts);
+  const auto within = static_cast<std::uint32_t>(rel) - i * static_cast<std::uint32_t>(t.cell_counts);
+  return {static_cast<int>(i), static_cast<float>(within) / static_cast<float>(t.cell_counts)};
 }
 
 float lerp(const std::array<float, FrictionTableParams::kMaxNodes>& v, Cell c) noexcept {
@@ -67,7 +74,8 @@ float mean_fc(const FrictionTableParams& t, int direction, std::int32_t a, std::
     if (rel < 0) {
       next = t.start_counts < b ? t.start_counts : b;
     } else if (rel < std::int64_t{t.cells} * t.cell_counts) {
-      const std::int64_t edge = t.start_counts + (rel / t.cell_counts + 1) * t.cell_counts;
+      const std::int64_t edge =
+          t.start_counts + (std::int64_t{cell_index(rel, t.cell_counts)} + 1) * std::int64_t{t.cell_counts};
       if (edge < next) next = edge;
     }
     const float f0 = lerp(v, cell_of(t, static_cast<std::int32_t>(x)));
