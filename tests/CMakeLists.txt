@@ -78,7 +78,7 @@ add_test(NAME axis_sim_drift_run COMMAND sh -c "\
 add_test(NAME axis_sim_friction_map COMMAND sh -c "\
 t=$(mktemp) && \
 { \"$0\" friction-map --json --write-table \"$t\" | grep -q '\"status\": \"done\".*\"within_5pct\": true'; } && \
-{ \"$0\" run --compensator proposed-sampled --friction-table \"$t\" --friction-position-ripple 0.2 --friction-position-period 0.02 --json | grep -q 'proposed-sampled'; } && \
+{ \"$0\" run --compensator proposed-sampled --friction-table \"$t\" --friction-position-ripple 0.2 --friction-position-period 0.02 --json | grep -q '\"limit_cycle\":false'; } && \
 { \"$0\" friction-map --map-cells 65 2>/dev/null; test $? -eq 2; } && \
 { \"$0\" run --friction-table /nonexistent 2>/dev/null; test $? -eq 2; } && \
 \"$0\" friction-map --help | grep -q -- '--write-table' && rm -f \"$t\"" $<TARGET_FILE:axis-sim>)

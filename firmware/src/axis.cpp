@@ -229,12 +229,9 @@ bool BasicAxis<N>::start_identification(const IdentificationConfig& cfg) noexcep
     identifier_.refuse(IdentAbort::drive_not_enabled);  // enable the axis first: the drive's power stage must be on
     return false;
   }
-  stop_identification(IdentAbort::commanded);
+  stop_identification(IdentAbort::commanded);  // a running pass (or identification) ends: the axis is disabled
   mapping_ = false;
-  if (!identifier_.start(cfg, params_)) {
-    if (state_ == AxisState::identifying) state_ = AxisState::disabled;
-    return false;
-  }
+  if (!identifier_.start(cfg, params_)) return false;
   state_ = AxisState::identifying;
   return true;
 }

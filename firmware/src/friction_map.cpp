@@ -2,15 +2,13 @@
 
 #include <cmath>
 
+#include "firmware/axis/run_checks.hpp"
+
 namespace firmware::axis {
 namespace {
 
-bool in_range(float x, float lo, float hi) noexcept { return std::isfinite(x) && x >= lo && x <= hi; }
-
-std::uint32_t ticks_of(float seconds, float rate_hz) noexcept {
-  const float t = std::ceil(seconds * rate_hz);
-  return t < 1.0e9F ? static_cast<std::uint32_t>(t) : 1000000000U;
-}
+using detail::in_range;
+using detail::ticks_of;
 
 bool config_ok(const FrictionMapConfig& c) noexcept {
   control::FrictionTableParams t;
@@ -230,8 +228,7 @@ void FrictionMapper::next_step(std::int32_t pos) noexcept {
     const std::int32_t target = node_counts(node_);
     dir_ = up ? 1 : -1;
     if ((up && pos >= target) || (!up && pos <= target)) {  // already there (past it the way of the ramp)
-      stage_ = Stage::wait_rest;
-      reached_ = true;
+      rest(true);
     } else {
       begin_move(pos, target, false);
       approach_ = true;  // cut at the node, not stopped by the reference (the loop lags it by f/Ki_v)
@@ -242,6 +239,13 @@ void FrictionMapper::next_step(std::int32_t pos) noexcept {
   } else {
     finish();
   }
+}
+
+void FrictionMapper::rest(bool then_ramp) noexcept {
+  stage_ = Stage::wait_rest;
+  stage_ticks_ = 0;
+  still_ticks_ = 0;
+  reached_ = then_ramp;
 }
 
 void FrictionMapper::begin_move(std::int32_t pos, std::int32_t target_counts, bool measured) noexcept {
@@ -312,10 +316,7 @@ float FrictionMapper::step_move(std::int32_t pos) noexcept {
   // The reference: accelerate, cruise at the speed, decelerate into the target.
   const float a = cfg_.accel_mps2, vmax = v_max_mps_;
   if (approach_ && static_cast<std::int32_t>(dir_) * (pos - move_to_) >= 0) {  // at the node: let the friction stop it
-    stage_ = Stage::wait_rest;
-    stage_ticks_ = 0;
-    still_ticks_ = 0;
-    reached_ = true;
+    rest(true);
     return 0.0F;
   }
   const float remaining = distance_m_ - x_ref_m_;
@@ -335,18 +336,11 @@ float FrictionMapper::step_move(std::int32_t pos) noexcept {
   const bool ref_done = x_ref_m_ >= distance_m_;
   if (measured_ && !decelerating_ && v_ref_mps_ >= vmax) sample(pos);
   if (ref_done) {
-    if (measured_) {
-      next_step(pos);  // the slide's turn point: the next slide starts from here
-      return 0.0F;
+    if (measured_ || r_.phase == MapPhase::positioning) {
+      next_step(pos);  // a slide's turn point (the next slide starts from here), or at the first slide's start
+    } else {
+      rest(true);  // at a node: let the friction stop the mass, then ramp
     }
-    if (r_.phase == MapPhase::positioning) {
-      next_step(pos);
-      return 0.0F;
-    }
-    stage_ = Stage::wait_rest;  // at a node: let the friction stop the mass, then ramp
-    stage_ticks_ = 0;
-    still_ticks_ = 0;
-    reached_ = true;
     return 0.0F;
   }
   if (stage_ticks_ > timeout_ticks_ + ticks_of(2.0F * distance_m_ / vmax + 2.0F * vmax / a, rate_)) {
@@ -390,19 +384,16 @@ float FrictionMapper::step_ramp(std::int32_t pos) noexcept {
     const float fs = in_force - cfg_.ramp_rate_Nps * cfg_.breakaway_lag_s;
     const bool early = t - 1.0F - static_cast<float>(delay_) <= static_cast<float>(lag_ticks_) + 1.0F;
     const float base = 0.9F * (dir_ > 0 ? fc_pos_ : fc_neg_)[static_cast<std::size_t>(node_)];
-    stage_ = Stage::wait_rest;
-    stage_ticks_ = 0;
-    still_ticks_ = 0;
     if (early && !repeat_ && ramp_start_N_ > base) {  // broke away at the start: again from 0.9 f_c
       repeat_ = true;
-      reached_ = true;
       ++r_.repeated;
+      rest(true);
       return 0.0F;
     }
     (dir_ > 0 ? fit_pos_ : fit_neg_).add(ramp_from_, fs);
     last_fs_N_ = fs;
     ++r_.breakaways;
-    reached_ = false;
+    rest(false);
     return 0.0F;
   }
   if (level >= command_limit_) {

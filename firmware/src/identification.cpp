@@ -3,16 +3,13 @@
 #include <cmath>
 #include <cstdint>
 
+#include "firmware/axis/run_checks.hpp"
+
 namespace firmware::axis {
 namespace {
 
-bool in_range(float x, float lo, float hi) noexcept { return std::isfinite(x) && x >= lo && x <= hi; }
-
-// Saturated: a conversion of an out-of-range float to an integer is undefined.
-std::uint32_t ticks_of(float seconds, float rate_hz) noexcept {
-  const float t = std::ceil(seconds * rate_hz);
-  return t < 1.0e9F ? static_cast<std::uint32_t>(t) : 1000000000U;
-}
+using detail::in_range;
+using detail::ticks_of;
 
 // a - b in 64 bits, saturated to 32: positions near the ends of the count range must not wrap.
 std::int32_t diff_counts(std::int32_t a, std::int32_t b) noexcept {

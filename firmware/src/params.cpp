@@ -2,13 +2,14 @@
 
 #include <cmath>
 
+#include "firmware/axis/run_checks.hpp"
 #include "firmware/control/velocity_observer.hpp"
 #include "firmware/stability/stability.hpp"
 
 namespace firmware::axis {
 namespace {
 
-bool in_range(float x, float lo, float hi) noexcept { return std::isfinite(x) && x >= lo && x <= hi; }
+using detail::in_range;
 
 ParamError validate_feedforward(const FeedForwardParams& f) noexcept {
   if (!in_range(f.viscous_Nspm, 0.0F, 1e6F) || !in_range(f.inertia_kg, 0.0F, 1e6F)) return ParamError::feedforward;

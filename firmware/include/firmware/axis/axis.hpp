@@ -104,7 +104,7 @@ struct PreparedConfig {
 // The friction table's estimate in force is within this of the table's value at the position (the window of
 // refresh_table): an eighth of the default margin (2 N), so that Eqs. (5)/(6) hold with the margin less this. A
 // smaller tolerance reads the table more often: 0.05 N cost the fixed-point tick 26 instructions on average, 0.25 N
-// about 5 (docs/performance.md).
+// 9.6 (docs/performance.md).
 inline constexpr float kTableTolerance_N = 0.25F;
 
 // N: the number policy of the control path (control/numeric.hpp). `Axis` is the build's default.

@@ -132,6 +132,8 @@ class FrictionMapper {
 
   void next_step(std::int32_t pos) noexcept;
   void begin_move(std::int32_t pos, std::int32_t target_counts, bool measured) noexcept;
+  // Command 0 until the count has not moved for rest_time_s; then the node's ramp (then_ramp) or the next step.
+  void rest(bool then_ramp) noexcept;
   float step_move(std::int32_t pos) noexcept;
   float step_ramp(std::int32_t pos) noexcept;
   void sample(std::int32_t pos) noexcept;

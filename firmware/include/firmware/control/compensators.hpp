@@ -447,8 +447,7 @@ class Compensator {
   // The friction table's values at the position (friction_table.hpp), from the next tick on (rare: when the position
   // has left the window of the last reading; out of line). Eq. (4): f_o = f_s + margin, f_u = min(f_c - margin,
   // fraction f_c) (not below 0; with the on-line bound, not above s f_c either), the ramp's top the ceiling ratio
-  // times f_o; Eq. (1) and Kubo:
-  // f_hat = f_c.
+  // times f_o; Eq. (1) and Kubo: f_hat = f_c.
   [[gnu::noinline]] constexpr void set_table(const FrictionAt& a) noexcept {
     at_ = a;
     conventional_.f_pos = kubo_.f_pos = N::value(a.fc_pos_N);
@@ -456,11 +455,7 @@ class Compensator {
     apply_table(+1);
     apply_table(-1);
   }
-  [[nodiscard]] constexpr bool table() const noexcept { return table_; }
-  // The drift factor on the table's f_c that the on-line bound found for a direction (1: none).
-  [[nodiscard]] constexpr float table_scale(int direction) const noexcept {
-    return table_scale_[direction > 0 ? 1 : 0];
-  }
+  // The f_o in force for a direction (+1 / -1): the configured one, or the table's at the last reading.
   [[nodiscard]] constexpr float fo_in_force(int direction) const noexcept { return fo_now_[direction > 0 ? 1 : 0]; }
 
   // The f_u in force for a direction (+1 / -1), and the last sliding friction measured there (0: none yet).
