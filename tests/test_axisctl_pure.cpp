@@ -236,7 +236,8 @@ TEST_CASE("axisctl's names of the wire's enumerations", "[axisctl][wire]") {
   CHECK(std::string(fault_name(12)) == "stall");
   CHECK(std::string(fault_name(13)) == "encoder_glitch");
   CHECK(std::string(state_name(4)) == "enabling");
-  CHECK(flag_names(0x40) == "0x40");
+  CHECK(std::string(fault_name(14)) == "stream_timeout");
+  CHECK(flag_names(0xC0) == "stream_active,stream_held");
   CHECK(flag_names(0x21) == "profile_active,errors_suppressed");
 }
 

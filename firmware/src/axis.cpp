@@ -33,6 +33,7 @@ const char* to_string(Fault f) noexcept {
     case Fault::following_error: return "following_error";
     case Fault::stall: return "stall";
     case Fault::encoder_glitch: return "encoder_glitch";
+    case Fault::stream_timeout: return "stream_timeout";
   }
   return "unknown";
 }

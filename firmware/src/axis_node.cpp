@@ -97,6 +97,10 @@ std::uint16_t AxisNode::handle(const hal::CanFrame& f) noexcept {
     case Request::Kind::sync:
       main_counters_.frames_handled++;
       main_counters_.syncs++;
+      // A stream begun with start_on_sync starts its offset after this SYNC: on the same tick on every node.
+      if (stream_.awaiting_release()) {
+        (void)stream_.release(ticks_seen_.load(std::memory_order_acquire) + stream_sync_offset_);
+      }
       return r.sync_ticks;
     case Request::Kind::invalid:
       main_counters_.frames_handled++;
@@ -138,6 +142,10 @@ void AxisNode::command(const Request& r, const hal::CanFrame& f) noexcept {
     set_param(r);
     return;
   }
+  if (r.command >= Command::stream_begin && r.command <= Command::stream_abort) {
+    stream_command(r);
+    return;
+  }
   const axis::AxisState state = predicted_state();
   const bool enabled = state == axis::AxisState::enabled || state == axis::AxisState::enabling;
   TickCommand c;
@@ -177,6 +185,9 @@ void AxisNode::command(const Request& r, const hal::CanFrame& f) noexcept {
       reply_error(ErrorCode::busy, cmd);
       return;
     }
+    // Any other command ends a stream: a MOVE, a disable, an enable, a fault cleared (the host's newest intent
+    // wins; the reference holds where the stream left it until then).
+    stream_.abort();
     // What the queued command will make of the state (the tick re-checks when it carries it out).
     switch (c.kind) {
       case TickCommand::Kind::enable: predicted_ = axis::AxisState::enabling; break;
@@ -220,6 +231,58 @@ void AxisNode::set_param(const Request& r) noexcept {
     return;
   }
   reply(protocol::encode_param_value(node_, r.param, protocol::get(config_, r.param)));
+}
+
+void AxisNode::stream_command(const Request& r) noexcept {
+  const auto cmd = static_cast<std::uint8_t>(r.command);
+  using axis::StreamPush;
+  StreamPush result = StreamPush::ok;
+  switch (r.command) {
+    case Command::stream_abort:
+      stream_.abort();
+      reply(protocol::encode_ack(node_, cmd));
+      return;
+    case Command::stream_begin: {
+      // Only an enabled axis (not one still enabling: its first reference would be lost to the enable sequence).
+      if (predicted_state() != axis::AxisState::enabled) {
+        reply_error(ErrorCode::not_enabled, cmd);
+        return;
+      }
+      const protocol::StreamBegin& b = r.stream_begin;
+      axis::StreamConfig c;
+      c.start_tick = b.start;
+      c.start_on_release = b.start_on_sync;
+      c.period_ticks = b.period_ticks;
+      c.timeout_ticks = static_cast<std::int32_t>(b.timeout_ticks());
+      stream_.abort();  // a new stream replaces the old one
+      stream_.set_tick_rate_hz(config_.axis.control_rate_hz);
+      result = stream_.begin(c);
+      if (result == StreamPush::ok) {
+        stream_velocity_unit_cps_ = static_cast<float>(1U << b.velocity_shift);
+        stream_sync_offset_ = b.start;
+        reply(protocol::encode_ack(node_, cmd));
+        return;
+      }
+      break;
+    }
+    default: {  // stream_point, stream_last
+      axis::StreamSetpoint p;
+      p.sequence = r.point.sequence;
+      p.position_counts = r.point.position_counts;
+      p.has_velocity = r.point.has_velocity;
+      p.velocity_cps = static_cast<float>(r.point.velocity) * stream_velocity_unit_cps_;
+      p.last = r.point.last;
+      const auto& n = config_.node;
+      if (p.position_counts < n.soft_limit_min_counts || p.position_counts > n.soft_limit_max_counts) {
+        reply_error(ErrorCode::outside_soft_limits, cmd);
+        return;
+      }
+      result = stream_.push(p);
+      if (result == StreamPush::ok) return;  // a stream: accepted points are not answered
+      break;
+    }
+  }
+  reply_error(ErrorCode::stream_refused, cmd, 0, static_cast<std::uint8_t>(result));
 }
 
 MoveApplied AxisNode::take_move_applied() noexcept {
@@ -358,10 +421,29 @@ void AxisNode::fire_timeout() noexcept {
   }
 }
 
+// The stream's reference for this tick, when it drives the axis: while it runs or holds after an underrun, and, once
+// it has finished on its last setpoint, until a MOVE starts the profile (which starts from the stream's last
+// reference). An aborted stream gives none: the axis holds the last one.
+void AxisNode::stream_tick(bool enabled) noexcept {
+  const axis::StreamReference ref = stream_.step(ticks_ + 1);
+  const axis::StreamState st = stream_.state();
+  const bool live = st == axis::StreamState::running || st == axis::StreamState::held;
+  const bool applies = ref.active && enabled && (live || (st == axis::StreamState::finished && !profile_.active()));
+  if (applies) {
+    axis_.set_reference(ref.position_counts, ref.velocity_cps, ref.accel_cps2);
+    profile_.reset(ref.position_counts);
+  } else if (stream_driving_ && enabled && !profile_.active()) {
+    axis_.set_target_counts(axis_.telemetry().target_counts);  // aborted: hold there, without the feed-forward
+  }
+  stream_driving_ = applies;
+  if (ref.timed_out && enabled) axis_.raise_fault(axis::Fault::stream_timeout);
+}
+
 void AxisNode::tick() noexcept {
   take_over();
   const bool enabled = axis_.state() == axis::AxisState::enabled;
   if (enabled && !enable_pending_ && profile_.active()) axis_.set_target_counts(profile_.step());
+  stream_tick(enabled && !enable_pending_);
   axis_.tick();
   ticks_++;
   if (enable_pending_ && axis_.state() == axis::AxisState::enabled) {
@@ -404,6 +486,13 @@ void AxisNode::send_status() noexcept {
   }
   send(protocol::encode_status(node_, status()));
   send(protocol::encode_motion(node_, motion()));
+  // The stream's state and counters while it is live, and once when it has ended.
+  const axis::StreamState st = stream_.state();
+  if (st == axis::StreamState::armed || st == axis::StreamState::running || st == axis::StreamState::held ||
+      st != stream_sent_) {
+    stream_sent_ = st;
+    send(protocol::encode_stream_status(node_, stream_status()));
+  }
   suppressed_at_status_ = errors_suppressed_.load(std::memory_order_relaxed);
 }
 
@@ -433,8 +522,25 @@ protocol::Status AxisNode::status() const noexcept {
   if (errors_suppressed_.load(std::memory_order_relaxed) != suppressed_at_status_) {
     flags |= protocol::kFlagErrorsSuppressed;
   }
+  const axis::StreamState st = stream_.state();
+  if (stream_driving_ && (st == axis::StreamState::running || st == axis::StreamState::held)) {
+    flags |= protocol::kFlagStreamActive;
+  }
+  if (st == axis::StreamState::held) flags |= protocol::kFlagStreamHeld;
   return {static_cast<std::uint8_t>(axis_.state()), static_cast<std::uint8_t>(axis_.fault()), flags,
           static_cast<ErrorCode>(last_error_.load(std::memory_order_relaxed)), t.position_counts};
+}
+
+protocol::StreamStatus AxisNode::stream_status() const noexcept {
+  const axis::StreamCounters c = stream_.counters();
+  const auto sat = [](std::uint32_t v) { return static_cast<std::uint8_t>(v > 255U ? 255U : v); };
+  return {static_cast<std::uint8_t>(stream_.state()),
+          static_cast<std::uint16_t>(c.accepted & 0xFFFFU),
+          sat(c.underruns),
+          sat(c.gaps),
+          sat(c.late),
+          sat(c.overruns),
+          sat(c.invalid)};
 }
 
 protocol::Motion AxisNode::motion() const noexcept {

@@ -16,6 +16,7 @@
 
 #include "firmware/axis/axis.hpp"
 #include "firmware/axis/params.hpp"
+#include "firmware/axis/setpoint_stream.hpp"
 #include "firmware/protocol/protocol.hpp"
 #include "hal/drive.hpp"
 
@@ -71,6 +72,10 @@ TEST_CASE("wire contract: protocol commands", "[wire]") {
       {Command::set_param, 0x05, "set_param"},
       {Command::get_param, 0x06, "get_param"},
       {Command::host_heartbeat, 0x07, "host_heartbeat"},
+      {Command::stream_begin, 0x08, "stream_begin"},
+      {Command::stream_point, 0x09, "stream_point"},
+      {Command::stream_last, 0x0A, "stream_last"},
+      {Command::stream_abort, 0x0B, "stream_abort"},
       {Command::status, 0x10, "status"},
       {Command::motion, 0x11, "motion"},
       {Command::param_value, 0x12, "param_value"},
@@ -78,6 +83,7 @@ TEST_CASE("wire contract: protocol commands", "[wire]") {
       {Command::heartbeat, 0x14, "heartbeat"},
       {Command::ack, 0x15, "ack"},
       {Command::drive_status, 0x16, "drive_status"},
+      {Command::stream_status, 0x17, "stream_status"},
   };
   // Known: the decoder takes it as a host command (maybe of the wrong length) or as one of the node's own ids.
   check_table(table, [](int raw) {
@@ -109,6 +115,7 @@ TEST_CASE("wire contract: ERROR codes", "[wire]") {
       {ErrorCode::in_fault, 10, "in_fault"},
       {ErrorCode::remote_frame, 11, "remote_frame"},
       {ErrorCode::busy, 12, "busy"},
+      {ErrorCode::stream_refused, 13, "stream_refused"},
   };
   check_table(table, named<ErrorCode>);
   for (const auto& e : table) CHECK(std::string(protocol::to_string(e.value)) == e.name);
@@ -227,6 +234,7 @@ TEST_CASE("wire contract: axis state, fault and ParamError", "[wire]") {
       {Fault::following_error, 11, "following_error"},
       {Fault::stall, 12, "stall"},
       {Fault::encoder_glitch, 13, "encoder_glitch"},
+      {Fault::stream_timeout, 14, "stream_timeout"},
   };
   check_table(faults, named<Fault>);
   for (const auto& e : faults) CHECK(std::string(axis::to_string(e.value)) == e.name);
@@ -291,11 +299,35 @@ TEST_CASE("wire contract: the drive's state and fault (DRIVE_STATUS)", "[wire]")
   CHECK(static_cast<int>(hal::DriveFault::state_lost) < 16);
 }
 
+// ERROR stream_refused's detail and STREAM_STATUS's state.
+TEST_CASE("wire contract: the setpoint stream's refusals and states", "[wire]") {
+  using axis::StreamPush;
+  using axis::StreamState;
+  const std::vector<Entry<StreamPush>> pushes = {
+      {StreamPush::ok, 0, "ok"},
+      {StreamPush::not_started, 1, "not_started"},
+      {StreamPush::invalid, 2, "invalid"},
+      {StreamPush::overrun, 3, "overrun"},
+      {StreamPush::gap, 4, "gap"},
+      {StreamPush::late, 5, "late"},
+      {StreamPush::after_end, 6, "after_end"},
+  };
+  check_table(pushes, named<StreamPush>);
+  for (const auto& e : pushes) CHECK(std::string(axis::to_string(e.value)) == e.name);
+  const std::vector<Entry<StreamState>> states = {
+      {StreamState::idle, 0, "idle"},         {StreamState::armed, 1, "armed"}, {StreamState::running, 2, "running"},
+      {StreamState::finished, 3, "finished"}, {StreamState::held, 4, "held"},
+  };
+  check_table(states, named<StreamState>);
+  for (const auto& e : states) CHECK(std::string(axis::to_string(e.value)) == e.name);
+}
+
 TEST_CASE("wire contract: STATUS flags", "[wire]") {
   const std::vector<std::pair<std::uint8_t, int>> flags = {
       {protocol::kFlagProfileActive, 0x01}, {protocol::kFlagAtTarget, 0x02},
       {protocol::kFlagHostTimeout, 0x04},   {protocol::kFlagBusWarning, 0x08},
       {protocol::kFlagNodeConflict, 0x10},  {protocol::kFlagErrorsSuppressed, 0x20},
+      {protocol::kFlagStreamActive, 0x40},  {protocol::kFlagStreamHeld, 0x80},
   };
   int all = 0;
   for (const auto& [flag, raw] : flags) {
@@ -303,7 +335,7 @@ TEST_CASE("wire contract: STATUS flags", "[wire]") {
     all |= raw;
   }
   CHECK(protocol::kFlagsDefined == all);
-  CHECK(protocol::kFlagsDefined == 0x3F);
+  CHECK(protocol::kFlagsDefined == 0xFF);
 }
 
 // ---- The parameter table as the one source: docs/protocol.md's table must list exactly it. ----

@@ -19,6 +19,7 @@ constexpr FlagName kFlags[] = {
     {protocol::kFlagProfileActive, "profile_active"}, {protocol::kFlagAtTarget, "at_target"},
     {protocol::kFlagHostTimeout, "host_timeout"},     {protocol::kFlagBusWarning, "bus_warning"},
     {protocol::kFlagNodeConflict, "node_conflict"},   {protocol::kFlagErrorsSuppressed, "errors_suppressed"},
+    {protocol::kFlagStreamActive, "stream_active"},   {protocol::kFlagStreamHeld, "stream_held"},
 };
 
 }  // namespace

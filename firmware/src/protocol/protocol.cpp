@@ -46,14 +46,15 @@ hal::CanFrame frame(std::uint8_t node, Command c, std::uint8_t len) noexcept {
   return f;
 }
 
-bool is_host_command(std::uint8_t c) noexcept { return c >= 0x01 && c <= 0x07; }
-bool is_axis_frame(std::uint8_t c) noexcept { return c >= 0x10 && c <= 0x16; }
+bool is_host_command(std::uint8_t c) noexcept { return c >= 0x01 && c <= 0x0B; }
+bool is_axis_frame(std::uint8_t c) noexcept { return c >= 0x10 && c <= 0x17; }
 
 std::uint8_t expected_length(Command c) noexcept {
   switch (c) {
     case Command::set_param: return 8;
     case Command::get_param: return 1;
-    default: return 0;  // enable, disable, clear_fault, host_heartbeat; move is checked apart
+    case Command::stream_begin: return 8;
+    default: return 0;  // enable, disable, clear_fault, host_heartbeat, stream_abort; move, points apart
   }
 }
 
@@ -80,6 +81,7 @@ const char* to_string(ErrorCode e) noexcept {
     case ErrorCode::in_fault: return "in_fault";
     case ErrorCode::remote_frame: return "remote_frame";
     case ErrorCode::busy: return "busy";
+    case ErrorCode::stream_refused: return "stream_refused";
   }
   return "unknown";
 }
@@ -121,7 +123,29 @@ Request decode(const hal::CanFrame& f, std::uint8_t node) noexcept {
     r.kind = Request::Kind::command;
     return r;
   }
+  if (r.command == Command::stream_point || r.command == Command::stream_last) {
+    if (f.len != 6 && f.len != 8) return invalid(r, ErrorCode::wrong_length);
+    r.point.sequence = u16(f, 0);
+    r.point.position_counts = static_cast<std::int32_t>(u32(f, 2));
+    r.point.has_velocity = f.len == 8;
+    r.point.velocity = f.len == 8 ? i16(f, 6) : std::int16_t{0};
+    r.point.last = r.command == Command::stream_last;
+    r.kind = Request::Kind::command;
+    return r;
+  }
   if (f.len != expected_length(r.command)) return invalid(r, ErrorCode::wrong_length);
+  if (r.command == Command::stream_begin) {
+    StreamBegin& b = r.stream_begin;
+    b.start = u32(f, 0);
+    b.period_ticks = u16(f, 4);
+    b.timeout_10ticks = f.data[6];
+    b.start_on_sync = (f.data[7] & kStreamFlagStartOnSync) != 0;
+    b.velocity_shift = static_cast<std::uint8_t>(f.data[7] >> 4);
+    if (b.period_ticks < 1 || b.period_ticks > kStreamMaxPeriodTicks || (f.data[7] & kStreamFlagsReserved) != 0 ||
+        (b.start_on_sync && b.start < 1)) {
+      return invalid(r, ErrorCode::out_of_range);
+    }
+  }
   if (r.command == Command::set_param || r.command == Command::get_param) {
     r.raw_param = f.data[0];
     const ParamInfo* info = find_param(r.raw_param);
@@ -209,7 +233,37 @@ hal::CanFrame encode_drive_status(std::uint8_t node, const hal::DriveStatus& d) 
   return f;
 }
 
+hal::CanFrame encode_stream_status(std::uint8_t node, const StreamStatus& s) noexcept {
+  hal::CanFrame f = frame(node, Command::stream_status, 8);
+  f.data[0] = s.state;
+  put_u16(f, 1, s.accepted);
+  f.data[3] = s.underruns;
+  f.data[4] = s.gaps;
+  f.data[5] = s.late;
+  f.data[6] = s.overruns;
+  f.data[7] = s.invalid;
+  return f;
+}
+
 hal::CanFrame encode_simple(std::uint8_t node, Command c) noexcept { return frame(node, c, 0); }
+
+hal::CanFrame encode_stream_begin(std::uint8_t node, const StreamBegin& b) noexcept {
+  hal::CanFrame f = frame(node, Command::stream_begin, 8);
+  put_u32(f, 0, b.start);
+  put_u16(f, 4, b.period_ticks);
+  f.data[6] = b.timeout_10ticks;
+  f.data[7] =
+      static_cast<std::uint8_t>((b.start_on_sync ? kStreamFlagStartOnSync : 0U) | ((b.velocity_shift & 0x0FU) << 4));
+  return f;
+}
+
+hal::CanFrame encode_stream_point(std::uint8_t node, const StreamPoint& p) noexcept {
+  hal::CanFrame f = frame(node, p.last ? Command::stream_last : Command::stream_point, p.has_velocity ? 8 : 6);
+  put_u16(f, 0, p.sequence);
+  put_u32(f, 2, static_cast<std::uint32_t>(p.position_counts));
+  if (p.has_velocity) put_u16(f, 6, static_cast<std::uint16_t>(p.velocity));
+  return f;
+}
 
 hal::CanFrame encode_move(std::uint8_t node, std::int32_t target_counts, float max_velocity_mps,
                           float max_acceleration_mps2) noexcept {
@@ -304,6 +358,11 @@ Reply decode_reply(const hal::CanFrame& f) noexcept {
       }
       return r;
     }
+    case Command::stream_status:
+      if (f.len != 8) return r;
+      r.kind = Reply::Kind::stream_status;
+      r.stream = {f.data[0], u16(f, 1), f.data[3], f.data[4], f.data[5], f.data[6], f.data[7]};
+      return r;
     default: return r;
   }
 }

@@ -40,6 +40,8 @@ enum class Fault : std::uint8_t {
   following_error = 11,  // |target - position| above the limit for longer than its time, while enabled
   stall = 12,            // saturated command and no motion for stall_time_ms (also what frozen feedback looks like)
   encoder_glitch = 13,   // the position jumped by more than max_counts_per_tick between two samples
+  // Raised by the node:
+  stream_timeout = 14,  // the setpoint stream underran and held longer than its timeout (setpoint_stream.hpp)
 };
 // The axis fault for a drive fault (none for DriveFault::none).
 Fault fault_of(hal::DriveFault f) noexcept;

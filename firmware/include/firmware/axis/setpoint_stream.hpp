@@ -53,10 +53,36 @@ struct StreamConfig {
   std::int32_t period_ticks = 1;     // ticks per setpoint: 1 = 1 kHz at a 1 kHz tick; [1, kMaxPeriodTicks]
   std::int32_t timeout_ticks = 100;  // holding after an underrun this long trips the timeout; [0, 1e6]
   std::uint16_t first_sequence = 0;
+  // Start on a release instead of at start_tick: the stream is armed until the main loop calls release(tick) (the
+  // node does on the next SYNC, so that every axis on the bus starts on the same tick), then starts at that tick.
+  bool start_on_release = false;
 };
 
 enum class StreamPush : std::uint8_t { ok = 0, not_started, invalid, overrun, gap, late, after_end };
 enum class StreamState : std::uint8_t { idle = 0, armed, running, finished, held };
+// Their values travel on the wire (ERROR stream_refused's detail, STREAM_STATUS's state: docs/protocol.md).
+constexpr const char* to_string(StreamPush p) noexcept {
+  switch (p) {
+    case StreamPush::ok: return "ok";
+    case StreamPush::not_started: return "not_started";
+    case StreamPush::invalid: return "invalid";
+    case StreamPush::overrun: return "overrun";
+    case StreamPush::gap: return "gap";
+    case StreamPush::late: return "late";
+    case StreamPush::after_end: return "after_end";
+  }
+  return "unknown";
+}
+constexpr const char* to_string(StreamState s) noexcept {
+  switch (s) {
+    case StreamState::idle: return "idle";
+    case StreamState::armed: return "armed";
+    case StreamState::running: return "running";
+    case StreamState::finished: return "finished";
+    case StreamState::held: return "held";
+  }
+  return "unknown";
+}
 
 // What the tick gives the axis. active false: the stream does not drive the axis (idle, or armed before its start).
 struct StreamReference {
@@ -92,7 +118,10 @@ class SetpointStream {
     it.start_tick = c.start_tick;
     it.period_ticks = c.period_ticks;
     it.timeout_ticks = c.timeout_ticks;
+    it.on_release = c.start_on_release;
+    it.release_gen = release_gen_main_ + 1;
     if (!put(it)) return StreamPush::overrun;
+    awaiting_release_ = c.start_on_release;
     cfg_ = c;
     expected_ = c.first_sequence;
     started_ = true;
@@ -111,15 +140,15 @@ class SetpointStream {
     const auto ahead = static_cast<std::uint16_t>(s.sequence - expected_);
     if (ahead != 0) {
       if (ahead < 0x8000U) {
-        counters_.gaps++;
+        bump(gaps_);
         broken_ = true;
         return StreamPush::gap;
       }
-      counters_.late++;
+      bump(late_);
       return StreamPush::late;
     }
     if (broken_ || held_epoch_.load(std::memory_order_acquire) != seen_held_) {
-      counters_.late++;  // the tick has underrun (or the path has a hole): the setpoint's time has passed
+      bump(late_);  // the tick has underrun (or the path has a hole): the setpoint's time has passed
       broken_ = true;
       return StreamPush::late;
     }
@@ -128,11 +157,11 @@ class SetpointStream {
     const bool step_ok =
         pending_ == 0 || std::abs(static_cast<std::int64_t>(s.position_counts) - last_position_) <= kMaxStepCounts;
     if (!valid(s) || !step_ok || !(std::fabs(s.velocity_cps) * period_s() <= static_cast<float>(kMaxStepCounts))) {
-      counters_.invalid++;
+      bump(invalid_);
       return StreamPush::invalid;
     }
     if (free_slots() < 2) {
-      counters_.overruns++;
+      bump(overruns_);
       return StreamPush::overrun;
     }
     Point x{s.position_counts, s.has_velocity ? s.velocity_cps * period_s() : 0.0F, s.has_velocity || s.last,
@@ -159,17 +188,31 @@ class SetpointStream {
     }
     last_position_ = s.position_counts;
     expected_++;
-    counters_.accepted++;
+    bump(accepted_);
     ended_ = s.last;
     return StreamPush::ok;
   }
 
-  // Main loop: drops the stream, what it has queued included, at the next tick (the reference holds where it is). A
-  // begin() after it starts a new stream that the drop does not touch: only what was queued before the abort goes.
+  // Main loop: the start of a stream begun with start_on_release: it starts at `start_tick` (a tick already past
+  // starts it at the next). false: no stream waits for a release.
+  bool release(std::uint32_t start_tick) noexcept {
+    if (!awaiting_release_) return false;
+    awaiting_release_ = false;
+    release_tick_.store(start_tick, std::memory_order_relaxed);
+    release_gen_.store(++release_gen_main_, std::memory_order_release);
+    return true;
+  }
+  [[nodiscard]] bool awaiting_release() const noexcept { return awaiting_release_; }  // main loop
+
+  // Main loop: drops the stream, what it has queued included, at the next tick. From there step() gives no reference
+  // (active false) until a new stream starts: the axis keeps the target it was given last, so it holds where the
+  // stream left it. A begin() after it starts a new stream that the drop does not touch: only what was queued before
+  // the abort goes.
   void abort() noexcept {
     abort_upto_.store(head_.load(std::memory_order_relaxed), std::memory_order_relaxed);
     abort_.store(true, std::memory_order_release);
     started_ = false;
+    awaiting_release_ = false;
   }
 
   // Tick: the reference of this tick (numbered as the axis's telemetry().tick). Bounded: at most one pop.
@@ -178,6 +221,7 @@ class SetpointStream {
       abort_.store(false, std::memory_order_relaxed);
       tail_.store(abort_upto_.load(std::memory_order_relaxed), std::memory_order_release);
       if (state_ != StreamState::idle) state_ = StreamState::finished;
+      have_last_ = false;  // no reference from here: the axis keeps the target it was given last
     }
     StreamReference r;
     if (state_ != StreamState::running && state_ != StreamState::armed) {
@@ -187,6 +231,8 @@ class SetpointStream {
         inv_period_ = 1.0F / static_cast<float>(period_);
         start_tick_ = front->start_tick;
         timeout_ticks_ = front->timeout_ticks;
+        awaiting_ = front->on_release;
+        wait_gen_ = front->release_gen;
         pop();
         state_ = StreamState::armed;
         phase_ = 0;
@@ -196,6 +242,11 @@ class SetpointStream {
     switch (state_) {
       case StreamState::idle: return r;
       case StreamState::armed:
+        if (awaiting_) {
+          if (release_gen_.load(std::memory_order_acquire) != wait_gen_) return r;
+          start_tick_ = release_tick_.load(std::memory_order_relaxed);
+          awaiting_ = false;
+        }
         if (static_cast<std::int32_t>(tick - start_tick_) < 0) return r;
         state_ = StreamState::running;
         [[fallthrough]];
@@ -256,8 +307,14 @@ class SetpointStream {
   }
 
   [[nodiscard]] StreamState state() const noexcept { return state_; }  // the tick's view
+  // Either context (each counter exact, read at slightly different times).
   [[nodiscard]] StreamCounters counters() const noexcept {
-    StreamCounters c = counters_;
+    StreamCounters c;
+    c.accepted = accepted_.load(std::memory_order_relaxed);
+    c.invalid = invalid_.load(std::memory_order_relaxed);
+    c.overruns = overruns_.load(std::memory_order_relaxed);
+    c.gaps = gaps_.load(std::memory_order_relaxed);
+    c.late = late_.load(std::memory_order_relaxed);
     c.underruns = underruns_.load(std::memory_order_relaxed);
     c.timeouts = timeouts_.load(std::memory_order_relaxed);
     return c;
@@ -281,6 +338,8 @@ class SetpointStream {
     std::uint32_t start_tick = 0;
     std::int32_t period_ticks = 1;
     std::int32_t timeout_ticks = 0;
+    bool on_release = false;
+    std::uint32_t release_gen = 0;
     std::int32_t p0 = 0, p1 = 0;
     float c1 = 0.0F, c2 = 0.0F, c3 = 0.0F;
     float to_cps = 0.0F;        // d/ds -> per second: 1 / period in s
@@ -351,7 +410,16 @@ class SetpointStream {
   std::atomic<std::uint32_t> held_epoch_{0};  // bumped by each underrun: a push after it is late
   std::atomic<std::uint32_t> underruns_{0};
   std::atomic<std::uint32_t> timeouts_{0};
+  std::atomic<std::uint32_t> release_gen_{0};  // bumped by each release()
+  std::atomic<std::uint32_t> release_tick_{0};
+  // Written by the main loop only, atomic so that the tick may read them (STREAM_STATUS).
+  std::atomic<std::uint32_t> accepted_{0}, invalid_{0}, overruns_{0}, gaps_{0}, late_{0};
+  static void bump(std::atomic<std::uint32_t>& c) noexcept {
+    c.store(c.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  }
   // Main loop's.
+  std::uint32_t release_gen_main_ = 0;
+  bool awaiting_release_ = false;
   StreamConfig cfg_{};
   float tick_rate_hz_ = 1000.0F;
   std::uint16_t expected_ = 0;
@@ -362,8 +430,9 @@ class SetpointStream {
   std::int32_t last_position_ = 0;  // of the last accepted setpoint
   static constexpr std::int64_t kMaxStepCounts = std::int64_t{1} << 23;
   static constexpr std::int64_t kMaxCount = 2147483647, kMinCount = -kMaxCount - 1;
-  StreamCounters counters_{};
   // Tick's.
+  bool awaiting_ = false;  // armed, waiting for the release numbered wait_gen_
+  std::uint32_t wait_gen_ = 0;
   StreamState state_ = StreamState::idle;
   std::uint32_t start_tick_ = 0;
   std::int32_t period_ = 1;

@@ -17,6 +17,7 @@
 #include <cstdint>
 
 #include "firmware/axis/axis.hpp"
+#include "firmware/axis/setpoint_stream.hpp"
 #include "firmware/control/trajectory.hpp"
 #include "firmware/node/handoff.hpp"
 #include "firmware/protocol/protocol.hpp"
@@ -69,6 +70,9 @@ class AxisNode {
   // Commands accepted between two ticks (ENABLE, DISABLE, CLEAR_FAULT, MOVE, parameter writes); one more
   // is refused with ERROR busy. Every tick carries out all that are queued.
   static constexpr std::size_t kCommandQueueDepth = 16;
+  // The setpoint stream's buffer, in segments (docs/protocol.md "The setpoint stream"): at 1 kHz, 32 ms of path.
+  static constexpr std::size_t kStreamDepth = 32;
+  using Stream = axis::SetpointStream<kStreamDepth>;
 
   AxisNode(axis::Axis& axis, hal::CanBus& bus, std::uint8_t node_id) noexcept;
 
@@ -105,11 +109,15 @@ class AxisNode {
   [[nodiscard]] protocol::Motion motion() const noexcept;
   // Main loop: the next MOVE that a tick started to follow (valid once per MOVE: taken by this call).
   MoveApplied take_move_applied() noexcept;
+  // Either context: the setpoint stream's counters; tick context: its state.
+  [[nodiscard]] axis::StreamCounters stream_counters() const noexcept { return stream_.counters(); }
+  [[nodiscard]] axis::StreamState stream_state() const noexcept { return stream_.state(); }
 
  private:
   // Main loop.
   void command(const protocol::Request& r, const hal::CanFrame& f) noexcept;
   void set_param(const protocol::Request& r) noexcept;
+  void stream_command(const protocol::Request& r) noexcept;
   void reply_error(protocol::ErrorCode e, std::uint8_t command, std::uint8_t param = 0,
                    std::uint8_t detail = 0) noexcept;
   void reply(const hal::CanFrame& f) noexcept;
@@ -122,6 +130,8 @@ class AxisNode {
   void apply_node_settings() noexcept;
   void fire_timeout() noexcept;
   void send_drive_status_if_changed() noexcept;
+  void stream_tick(bool enabled) noexcept;
+  [[nodiscard]] protocol::StreamStatus stream_status() const noexcept;
 
   axis::Axis& axis_;
   hal::CanBus& bus_;
@@ -138,6 +148,7 @@ class AxisNode {
   std::atomic<std::uint32_t> errors_suppressed_{0};  // main loop
   std::atomic<bool> conflict_seen_{false};           // main loop
   std::atomic<std::uint32_t> heartbeats_{0};         // main loop: HOST_HEARTBEATs received
+  Stream stream_{};  // begin/push/abort/release: main loop; step: tick (setpoint_stream.hpp)
 
   // The main loop's own.
   protocol::NodeConfig config_{};
@@ -145,6 +156,8 @@ class AxisNode {
   std::uint32_t posted_ = 0;      // commands queued
   axis::AxisState predicted_ = axis::AxisState::disabled;  // the state once the queued commands are carried out
   int error_budget_ = kErrorRepliesPerTick;
+  float stream_velocity_unit_cps_ = 1.0F;  // STREAM_POINT's velocity unit, from the stream's STREAM_BEGIN
+  std::uint32_t stream_sync_offset_ = 0;   // start_on_sync: the start, in ticks after the SYNC
   std::uint32_t budget_tick_ = 0;
 
   // The tick's own.
@@ -171,6 +184,8 @@ class AxisNode {
   bool drive_sent_valid_ = false;
   bool move_pending_ = false;
   MoveApplied move_pending_info_{};
+  bool stream_driving_ = false;                              // the stream gave the axis its reference at the last tick
+  axis::StreamState stream_sent_ = axis::StreamState::idle;  // the state the last STREAM_STATUS reported
 };
 
 }  // namespace firmware::node

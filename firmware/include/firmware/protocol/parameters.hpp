@@ -13,7 +13,9 @@ namespace firmware::protocol {
 
 // Raised when the wire contract changes (docs/protocol.md, the DBC's ProtocolVersion; axisctl refuses another one).
 // 2: the faults 11-13 and the parameters 19-22. 3: the friction table, parameters 23-30.
-inline constexpr std::int32_t kProtocolVersion = 3;
+// 4: the setpoint stream: STREAM_BEGIN/POINT/LAST/ABORT/STATUS, ERROR stream_refused, fault stream_timeout, STATUS
+// flags 6-7.
+inline constexpr std::int32_t kProtocolVersion = 4;
 
 enum class ParamId : std::uint8_t {
   kp = 0,                             // N/m

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "firmware/protocol/parameters.hpp"
+#include "firmware/protocol/stream_frames.hpp"
 #include "hal/can.hpp"
 #include "hal/drive.hpp"
 
@@ -15,7 +16,7 @@ inline constexpr std::uint8_t kMinNode = 1;
 inline constexpr std::uint8_t kMaxNode = 63;
 inline constexpr std::uint8_t kBroadcastNode = 0;
 
-// The command field (low 5 bits of the identifier). 0x01-0x07: host -> axis; 0x10-0x15: axis -> host.
+// The command field (low 5 bits of the identifier). 0x01-0x0B: host -> axis; 0x10-0x17: axis -> host.
 enum class Command : std::uint8_t {
   enable = 0x01,          // DLC 0
   disable = 0x02,         // DLC 0
@@ -24,6 +25,10 @@ enum class Command : std::uint8_t {
   set_param = 0x05,       // DLC 8: param id, 3 reserved bytes (0), value (float32 or int32 per parameter)
   get_param = 0x06,       // DLC 1: param id
   host_heartbeat = 0x07,  // DLC 0: feeds the setpoint timeout
+  stream_begin = 0x08,    // DLC 8: a setpoint stream (stream_frames.hpp): start, period, timeout, flags
+  stream_point = 0x09,    // DLC 6 or 8: sequence, position, optional velocity
+  stream_last = 0x0A,     // DLC 6 or 8: the stream's last setpoint
+  stream_abort = 0x0B,    // DLC 0: the stream stops; the reference holds
   status = 0x10,          // axis -> host, DLC 8, at status_rate_hz
   motion = 0x11,          // axis -> host, DLC 8, with every status frame
   param_value = 0x12,     // axis -> host, DLC 8: reply to get_param and to an accepted set_param
@@ -31,6 +36,7 @@ enum class Command : std::uint8_t {
   heartbeat = 0x14,       // axis -> host, DLC 2, every 100 ticks
   ack = 0x15,             // axis -> host, DLC 1: reply to an accepted enable, disable, clear_fault or move
   drive_status = 0x16,    // axis -> host, DLC 8: the drive's state and fault, on change and with status while faulted
+  stream_status = 0x17,   // axis -> host, DLC 8: the stream's state and counters, with status while it runs
 };
 // Broadcast (node 0) command: advance a lock-step axisd by n ticks (DLC 0: 1 tick; DLC 2: uint16 n >= 1).
 inline constexpr std::uint8_t kSyncCommand = 0x01;
@@ -57,6 +63,7 @@ enum class ErrorCode : std::uint8_t {
   in_fault = 10,            // enable while faulted (clear_fault first)
   remote_frame = 11,        // an RTR frame addressed to the node
   busy = 12,                // the node's command queue is full (more commands between two ticks than it holds)
+  stream_refused = 13,      // the stream refused a STREAM_POINT or STREAM_BEGIN; detail = firmware::axis::StreamPush
 };
 const char* to_string(ErrorCode e) noexcept;
 
@@ -67,9 +74,12 @@ inline constexpr std::uint8_t kFlagHostTimeout = 1U << 2;       // the setpoint 
 inline constexpr std::uint8_t kFlagBusWarning = 1U << 3;        // CAN controller error warning or passive
 inline constexpr std::uint8_t kFlagNodeConflict = 1U << 4;      // frames with this node's axis -> host ids were seen
 inline constexpr std::uint8_t kFlagErrorsSuppressed = 1U << 5;  // some error replies were dropped (reply budget)
+inline constexpr std::uint8_t kFlagStreamActive = 1U << 6;      // a setpoint stream drives the axis
+inline constexpr std::uint8_t kFlagStreamHeld = 1U << 7;        // the stream underran: the reference holds
 // Every flag above (a new flag joins it; tests/firmware/test_wire_contract.cpp pins it). Other bits are 0 on the wire.
-inline constexpr std::uint8_t kFlagsDefined =
-    kFlagProfileActive | kFlagAtTarget | kFlagHostTimeout | kFlagBusWarning | kFlagNodeConflict | kFlagErrorsSuppressed;
+inline constexpr std::uint8_t kFlagsDefined = kFlagProfileActive | kFlagAtTarget | kFlagHostTimeout | kFlagBusWarning |
+                                              kFlagNodeConflict | kFlagErrorsSuppressed | kFlagStreamActive |
+                                              kFlagStreamHeld;
 
 // Scales of the packed fields (the DBC's factors).
 inline constexpr float kMoveVelocityUnit_mps = 1e-4F;    // MOVE max velocity: uint16, 0 = parameter default
@@ -100,6 +110,9 @@ struct Request {
   ParamValue value{};
   // sync
   std::uint16_t sync_ticks = 1;
+  // stream_begin; stream_point and stream_last (point.last tells which)
+  StreamBegin stream_begin{};
+  StreamPoint point{};
 };
 
 // Checks length, command and (for set_param) the value's type, finiteness and the parameter's own range. Whether the
@@ -131,6 +144,7 @@ hal::CanFrame encode_ack(std::uint8_t node, std::uint8_t command) noexcept;
 // error code (drive_reported) or the failing object's index (boot_failed); byte 3 the object's subindex; bytes 4-7 the
 // SDO abort code (boot_failed). Fields that do not apply are 0.
 hal::CanFrame encode_drive_status(std::uint8_t node, const hal::DriveStatus& d) noexcept;
+hal::CanFrame encode_stream_status(std::uint8_t node, const StreamStatus& s) noexcept;
 
 // The host side (axisctl, tests): requests and the decoding of replies.
 hal::CanFrame encode_simple(std::uint8_t node, Command c) noexcept;  // enable, disable, clear_fault, heartbeat
@@ -139,10 +153,22 @@ hal::CanFrame encode_move(std::uint8_t node, std::int32_t target_counts, float m
 hal::CanFrame encode_set_param(std::uint8_t node, ParamId id, ParamValue v) noexcept;
 hal::CanFrame encode_get_param(std::uint8_t node, ParamId id) noexcept;
 hal::CanFrame encode_sync(std::uint16_t ticks) noexcept;
+hal::CanFrame encode_stream_begin(std::uint8_t node, const StreamBegin& b) noexcept;
+hal::CanFrame encode_stream_point(std::uint8_t node, const StreamPoint& p) noexcept;  // STREAM_LAST when p.last
 
 // An axis -> host frame, decoded (kind says which member is meaningful).
 struct Reply {
-  enum class Kind : std::uint8_t { none, status, motion, param_value, error, heartbeat, ack, drive_status };
+  enum class Kind : std::uint8_t {
+    none,
+    status,
+    motion,
+    param_value,
+    error,
+    heartbeat,
+    ack,
+    drive_status,
+    stream_status
+  };
   Kind kind = Kind::none;
   std::uint8_t node = 0;
   Status status{};
@@ -158,6 +184,7 @@ struct Reply {
   std::uint8_t heartbeat_counter = 0;
   std::uint8_t ack_command = 0;
   hal::DriveStatus drive{};
+  StreamStatus stream{};
 };
 // Kind::none for a frame that is not a well-formed axis -> host frame.
 Reply decode_reply(const hal::CanFrame& frame) noexcept;
