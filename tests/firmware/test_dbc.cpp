@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "firmware/axis/axis.hpp"
+#include "firmware/axis/setpoint_stream.hpp"
 #include "firmware/protocol/protocol.hpp"
 
 #ifndef AXIS_SOURCE_DIR
@@ -192,6 +193,10 @@ TEST_CASE("dbc: one message per command of node 1 and the SYNC, with the encoder
       {Command::set_param, encode_set_param(1, ParamId::kp, {}).len},
       {Command::get_param, encode_get_param(1, ParamId::kp).len},
       {Command::host_heartbeat, encode_simple(1, Command::host_heartbeat).len},
+      {Command::stream_begin, encode_stream_begin(1, {}).len},
+      {Command::stream_point, encode_stream_point(1, {0, 0, true, 0, false}).len},
+      {Command::stream_last, encode_stream_point(1, {0, 0, true, 0, true}).len},
+      {Command::stream_abort, encode_simple(1, Command::stream_abort).len},
       {Command::status, encode_status(1, {}).len},
       {Command::motion, encode_motion(1, {}).len},
       {Command::param_value, encode_param_value(1, ParamId::kp, {}).len},
@@ -199,6 +204,7 @@ TEST_CASE("dbc: one message per command of node 1 and the SYNC, with the encoder
       {Command::heartbeat, encode_heartbeat(1, 0, 0).len},
       {Command::ack, encode_ack(1, 0).len},
       {Command::drive_status, encode_drive_status(1, {}).len},
+      {Command::stream_status, encode_stream_status(1, {}).len},
   };
   REQUIRE(dbc().size() == lengths.size() + 1);
   for (const auto& [c, len] : lengths) {
@@ -212,6 +218,7 @@ TEST_CASE("dbc: one message per command of node 1 and the SYNC, with the encoder
       hal::CanFrame f;
       f.id = can_id(1, c);
       f.len = static_cast<std::uint8_t>(msg(c).dlc);
+      if (c == Command::stream_begin) f.data[4] = 1;  // period_ticks: 0 is out of range
       const Request r = decode(f, 1);
       CHECK((r.kind == Request::Kind::command ||
              (r.kind == Request::Kind::invalid && r.error == ErrorCode::unknown_parameter)));  // param 0 is kp: ok
@@ -266,7 +273,8 @@ TEST_CASE("dbc: STATUS, MOTION, ERROR, HEARTBEAT and ACK read as the encoder wro
   const std::pair<const char*, std::uint8_t> flags[] = {
       {"profile_active", kFlagProfileActive}, {"at_target", kFlagAtTarget},
       {"host_timeout", kFlagHostTimeout},     {"bus_warning", kFlagBusWarning},
-      {"node_conflict", kFlagNodeConflict},   {"errors_suppressed", kFlagErrorsSuppressed}};
+      {"node_conflict", kFlagNodeConflict},   {"errors_suppressed", kFlagErrorsSuppressed},
+      {"stream_active", kFlagStreamActive},   {"stream_held", kFlagStreamHeld}};
   for (const auto& [name, bit] : flags) {
     INFO(name);
     const Signal* sig = st.find(name);
@@ -312,6 +320,66 @@ TEST_CASE("dbc: STATUS, MOTION, ERROR, HEARTBEAT and ACK read as the encoder wro
   CHECK(rb.drive.object == 0x606100U);
   CHECK(rb.drive.abort_code == 0x06090030U);
   CHECK(decode_reply(fd).drive.error_code == 0x2310);
+}
+
+TEST_CASE("dbc: the stream's frames the DBC writes are the ones the firmware reads and writes", "[dbc][stream]") {
+  Message& b = msg(Command::stream_begin);
+  hal::CanFrame f;
+  f.id = b.id;
+  f.len = static_cast<std::uint8_t>(b.dlc);
+  put(*b.find("start"), f, 4000000000.0);
+  put(*b.find("period_ticks"), f, 5);
+  put(*b.find("timeout"), f, 250);
+  put(*b.find("start_on_sync"), f, 1);
+  put(*b.find("velocity_shift"), f, 3);
+  Request r = decode(f, 1);
+  REQUIRE(r.kind == Request::Kind::command);
+  CHECK(r.command == Command::stream_begin);
+  CHECK(r.stream_begin.start == 4000000000U);
+  CHECK(r.stream_begin.period_ticks == 5);
+  CHECK(r.stream_begin.timeout_ticks() == 250);
+  CHECK(r.stream_begin.start_on_sync);
+  CHECK(r.stream_begin.velocity_shift == 3);
+  const hal::CanFrame eb = encode_stream_begin(1, {123456, 10, 7, false, 2});
+  CHECK(get(*b.find("start"), eb) == 123456);
+  CHECK(get(*b.find("period_ticks"), eb) == 10);
+  CHECK(get(*b.find("timeout"), eb) == 70);
+  CHECK(get(*b.find("start_on_sync"), eb) == 0);
+  CHECK(get(*b.find("velocity_shift"), eb) == 2);
+  for (Command c : {Command::stream_point, Command::stream_last}) {
+    Message& m = msg(c);
+    hal::CanFrame p;
+    p.id = m.id;
+    p.len = static_cast<std::uint8_t>(m.dlc);
+    put(*m.find("sequence"), p, 65535);
+    put(*m.find("position_counts"), p, -123456789);
+    put(*m.find("velocity"), p, -32768);
+    r = decode(p, 1);
+    REQUIRE(r.kind == Request::Kind::command);
+    CHECK(r.point.sequence == 65535);
+    CHECK(r.point.position_counts == -123456789);
+    CHECK(r.point.has_velocity);
+    CHECK(r.point.velocity == -32768);
+    CHECK(r.point.last == (c == Command::stream_last));
+    const hal::CanFrame e = encode_stream_point(1, {7, 2000000000, true, 1234, c == Command::stream_last});
+    CHECK(e.id == m.id);
+    CHECK(get(*m.find("sequence"), e) == 7);
+    CHECK(get(*m.find("position_counts"), e) == 2000000000);
+    CHECK(get(*m.find("velocity"), e) == 1234);
+  }
+  Message& ss = msg(Command::stream_status);
+  const hal::CanFrame fs = encode_stream_status(1, {4, 65000, 1, 2, 3, 4, 255});
+  CHECK(get(*ss.find("stream_state"), fs) == 4);
+  CHECK(get(*ss.find("accepted"), fs) == 65000);
+  CHECK(get(*ss.find("underruns"), fs) == 1);
+  CHECK(get(*ss.find("gaps"), fs) == 2);
+  CHECK(get(*ss.find("late"), fs) == 3);
+  CHECK(get(*ss.find("overruns"), fs) == 4);
+  CHECK(get(*ss.find("invalid"), fs) == 255);
+  const Reply rs = decode_reply(fs);
+  REQUIRE(rs.kind == Reply::Kind::stream_status);
+  CHECK(rs.stream.accepted == 65000);
+  CHECK(rs.stream.invalid == 255);
 }
 
 TEST_CASE("dbc: every parameter is a multiplexed signal of SET_PARAM and PARAM_VALUE, with type, unit, range",
@@ -372,7 +440,7 @@ TEST_CASE("dbc: value tables name the firmware's states, faults, errors and kind
   }
   CHECK(state->values.size() == static_cast<std::size_t>(firmware::axis::AxisState::enabling) + 1);
   const Signal* fault = msg(Command::status).find("fault");
-  constexpr auto kLastFault = firmware::axis::Fault::encoder_glitch;
+  constexpr auto kLastFault = firmware::axis::Fault::stream_timeout;
   for (int i = 0; i <= static_cast<int>(kLastFault); ++i) {
     CHECK(fault->values.at(i) == firmware::axis::to_string(static_cast<firmware::axis::Fault>(i)));
   }
@@ -387,10 +455,15 @@ TEST_CASE("dbc: value tables name the firmware's states, faults, errors and kind
     CHECK(dfault->values.at(i) == hal::to_string(static_cast<hal::DriveFault>(i)));
   }
   const Signal* err = msg(Command::error).find("error_code");
-  for (int i = 0; i <= static_cast<int>(ErrorCode::busy); ++i) {
+  for (int i = 0; i <= static_cast<int>(ErrorCode::stream_refused); ++i) {
     CHECK(err->values.at(i) == to_string(static_cast<ErrorCode>(i)));
   }
-  CHECK(err->values.size() == static_cast<std::size_t>(ErrorCode::busy) + 1);
+  CHECK(err->values.size() == static_cast<std::size_t>(ErrorCode::stream_refused) + 1);
+  const Signal* sstate = msg(Command::stream_status).find("stream_state");
+  for (int i = 0; i <= static_cast<int>(firmware::axis::StreamState::held); ++i) {
+    CHECK(sstate->values.at(i) == firmware::axis::to_string(static_cast<firmware::axis::StreamState>(i)));
+  }
+  CHECK(sstate->values.size() == static_cast<std::size_t>(firmware::axis::StreamState::held) + 1);
   // The enumerated parameters' values (test_wire_contract.cpp pins the same names and values).
   const std::map<long, std::string> kinds = {
       {0, "none"}, {1, "conventional"}, {2, "kubo"}, {3, "proposed"}, {4, "proposed_sampled"}};

@@ -181,3 +181,55 @@ TEST_CASE("protocol: MOTION encodes every non-finite value as the lowest value",
   CHECK(field(big, 2) == 32767);
   CHECK(field(big, 4) == -32768);
 }
+
+TEST_CASE("protocol: the stream's frames round-trip, malformed ones name their error", "[protocol][stream]") {
+  const StreamBegin b{0xDEADBEEFU, 1000, 255, true, 15};
+  Request r = decode(encode_stream_begin(1, b), 1);
+  REQUIRE(r.kind == Request::Kind::command);
+  CHECK(r.command == Command::stream_begin);
+  CHECK(r.stream_begin.start == 0xDEADBEEFU);
+  CHECK(r.stream_begin.period_ticks == 1000);
+  CHECK(r.stream_begin.timeout_ticks() == 2550);
+  CHECK(r.stream_begin.start_on_sync);
+  CHECK(r.stream_begin.velocity_shift == 15);
+  CHECK(StreamBegin{}.timeout_ticks() == kStreamDefaultTimeoutTicks);
+  for (const bool last : {false, true}) {
+    for (const bool vel : {false, true}) {
+      const StreamPoint p{65535, -2147483647 - 1, vel, -32768, last};
+      const hal::CanFrame f = encode_stream_point(3, p);
+      CHECK(f.len == (vel ? 8 : 6));
+      r = decode(f, 3);
+      REQUIRE(r.kind == Request::Kind::command);
+      CHECK(r.command == (last ? Command::stream_last : Command::stream_point));
+      CHECK(r.point.sequence == 65535);
+      CHECK(r.point.position_counts == -2147483647 - 1);
+      CHECK(r.point.has_velocity == vel);
+      CHECK(r.point.velocity == (vel ? -32768 : 0));
+      CHECK(r.point.last == last);
+    }
+  }
+  auto err = [](const hal::CanFrame& f) {
+    const Request q = decode(f, 1);
+    return q.kind == Request::Kind::invalid ? q.error : ErrorCode::none;
+  };
+  CHECK(err(raw(can_id(1, Command::stream_point), {0, 0, 0, 0, 0})) == ErrorCode::wrong_length);
+  CHECK(err(raw(can_id(1, Command::stream_last), {0, 0, 0, 0, 0, 0, 0})) == ErrorCode::wrong_length);
+  CHECK(err(raw(can_id(1, Command::stream_begin), {0, 0, 0, 0, 1, 0, 0})) == ErrorCode::wrong_length);
+  CHECK(err(raw(can_id(1, Command::stream_abort), {0})) == ErrorCode::wrong_length);
+  CHECK(err(encode_stream_begin(1, {0, 0, 0, false, 0})) == ErrorCode::out_of_range);     // period 0
+  CHECK(err(encode_stream_begin(1, {0, 1001, 0, false, 0})) == ErrorCode::out_of_range);  // period > 1000
+  CHECK(err(encode_stream_begin(1, {0, 1, 0, true, 0})) == ErrorCode::out_of_range);      // SYNC + 0 ticks
+  CHECK(err(encode_stream_begin(1, {0, 1, 0, false, 0})) == ErrorCode::none);             // tick 0: at once
+  hal::CanFrame reserved = encode_stream_begin(1, {5, 1, 0, false, 0});
+  reserved.data[7] |= 0x02U;
+  CHECK(err(reserved) == ErrorCode::out_of_range);
+  // Another node's stream is not this node's: ignored, never answered.
+  CHECK(decode(encode_stream_point(2, {}), 1).kind == Request::Kind::ignore);
+  CHECK(decode(encode_stream_begin(2, {}), 1).kind == Request::Kind::ignore);
+  const Reply s = decode_reply(encode_stream_status(4, {2, 300, 0, 1, 0, 0, 0}));
+  REQUIRE(s.kind == Reply::Kind::stream_status);
+  CHECK(s.node == 4);
+  CHECK(s.stream.state == 2);
+  CHECK(s.stream.accepted == 300);
+  CHECK(s.stream.gaps == 1);
+}

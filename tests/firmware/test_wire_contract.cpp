@@ -178,7 +178,7 @@ TEST_CASE("wire contract: parameter ids, names and types", "[wire]") {
     CHECK(info[i].read_only == table[i].read_only);
     CHECK(protocol::find_param(table[i].name) == &info[i]);
   }
-  CHECK(protocol::kProtocolVersion == 3);
+  CHECK(protocol::kProtocolVersion == 4);
 }
 
 TEST_CASE("wire contract: timeout action and compensator kind", "[wire]") {
