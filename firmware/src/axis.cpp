@@ -163,6 +163,7 @@ void BasicAxis<N>::apply(const Prepared& c) noexcept {
   params_ = c.params;
   law_ = c.law;
   cpw_to_mps_ = c.cpw_to_mps;
+  velocity_to_mps_raw_ = N::raw_scale(c.cpw_to_mps);
   compensator_ = c.compensator;  // configured and reset by prepare(): no state of the old law carries over
   coulomb_ = c.coulomb;
   coulomb_online_ = c.compensator.coulomb_online();
@@ -397,7 +398,7 @@ void BasicAxis<N>::tick() noexcept {
       v_sign = control::sign_with_band(fb.velocity_mps, params_.velocity_zero_band_mps);
     }
   }
-  telemetry_.velocity_mps = N::to_float(velocity) * cpw_to_mps_;
+  telemetry_.velocity_mps = N::scaled(velocity, velocity_to_mps_raw_);
   telemetry_.v_sign = v_sign;
 
   if (state_ == AxisState::identifying && ds.state != hal::DriveState::enabled) {

@@ -430,8 +430,13 @@ void AxisNode::stream_tick(bool enabled) noexcept {
   const bool live = st == axis::StreamState::running || st == axis::StreamState::held;
   const bool applies = ref.active && enabled && (live || (st == axis::StreamState::finished && !profile_.active()));
   if (applies) {
-    axis_.set_reference(ref.position_counts, ref.velocity_cps, ref.accel_cps2);
-    profile_.reset(ref.position_counts);
+    // Between points inside the soft limits a cubic with sent velocities can still overshoot them, and the limits
+    // may have narrowed since the points were checked: the reference is held inside the limits the tick runs.
+    std::int32_t pos = ref.position_counts;
+    if (pos < settings_.soft_limit_min_counts) pos = settings_.soft_limit_min_counts;
+    if (pos > settings_.soft_limit_max_counts) pos = settings_.soft_limit_max_counts;
+    axis_.set_reference(pos, ref.velocity_cps, ref.accel_cps2);
+    profile_.reset(pos);
   } else if (stream_driving_ && enabled && !profile_.active()) {
     axis_.set_target_counts(axis_.telemetry().target_counts);  // aborted: hold there, without the feed-forward
   }

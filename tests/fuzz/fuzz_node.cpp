@@ -6,7 +6,9 @@
 //   - at most kErrorRepliesPerTick ERROR replies reach the host between two ticks, and at most one reply per frame;
 //   - a refused SET_PARAM leaves node.config() unchanged (byte for byte), an accepted one reads back as written;
 //   - while the profile moves, its target is inside the soft limits the tick runs (a MOVE outside them never gets in;
-//     a setpoint timeout's stop may brake to a point outside limits that moved past the axis).
+//     a setpoint timeout's stop may brake to a point outside limits that moved past the axis);
+//   - while a setpoint stream drives the axis (STREAM_BEGIN/POINT/LAST/ABORT among the frames, with small sequence
+//     numbers and positions near the axis so that streams run), the axis's target is inside the soft limits.
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -45,11 +47,12 @@ float boundary_value(std::uint8_t k, const protocol::ParamInfo& info) {
 }
 
 // A frame as the input chooses it: 3/4 of the time one of this node's commands with a plausible length and payload.
-hal::CanFrame next_frame(fuzz::Reader& in) {
+// `sequence` numbers the stream's points so that most arrive in order (a STREAM_BEGIN restarts it at 0).
+hal::CanFrame next_frame(fuzz::Reader& in, std::uint16_t& sequence) {
   const std::uint8_t sel = in.u8();
   hal::CanFrame f;
   if (sel < 192) {
-    const std::uint8_t cmd = (sel & 0x80U) != 0 ? static_cast<std::uint8_t>(1 + sel % 7) : in.u8() & 0x1FU;
+    const std::uint8_t cmd = (sel & 0x80U) != 0 ? static_cast<std::uint8_t>(1 + sel % 11) : in.u8() & 0x1FU;
     f.id = protocol::can_id(kNode, cmd);
     const std::uint8_t shape = in.u8();
     switch (static_cast<Command>(cmd)) {
@@ -82,6 +85,30 @@ hal::CanFrame next_frame(fuzz::Reader& in) {
           }
         }
         for (std::size_t i = 0; i < 4; ++i) f.data[4 + i] = static_cast<std::uint8_t>(bits >> (8 * i));
+        break;
+      }
+      case Command::stream_begin: {
+        f.len = (shape & 0x0FU) != 0 ? 8 : shape >> 4 & 7U;
+        f.data[0] = in.u8() & 0x0FU;  // start: a few ticks (absolute: at once, mostly; after a SYNC)
+        f.data[4] = static_cast<std::uint8_t>((shape & 0x10U) != 0 ? in.u8() : 1 + in.u8() % 5);
+        f.data[6] = in.u8() & 0x03U;
+        f.data[7] = static_cast<std::uint8_t>(((shape & 0x20U) != 0 ? 1U : 0U) | ((in.u8() % 16U) << 4));
+        if ((shape & 0x40U) != 0) f.data[7] |= 0x02U;  // reserved bit
+        sequence = 0;
+        break;
+      }
+      case Command::stream_point:
+      case Command::stream_last: {
+        f.len = (shape & 1U) != 0 ? 8 : 6;
+        const std::uint16_t seq = (shape & 0x06U) != 0 ? sequence++ : in.u16();  // in order, or anything
+        const std::int32_t pos = (shape & 0x08U) != 0 ? in.i32() : static_cast<std::int16_t>(in.u16());
+        f.data[0] = static_cast<std::uint8_t>(seq);
+        f.data[1] = static_cast<std::uint8_t>(seq >> 8);
+        for (std::size_t i = 0; i < 4; ++i) {
+          f.data[2 + i] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(pos) >> (8 * i));
+        }
+        f.data[6] = in.u8();
+        f.data[7] = in.u8();
         break;
       }
       case Command::get_param:
@@ -152,6 +179,10 @@ struct Rig {
     if (p.active() && (p.target_counts() < n.soft_limit_min_counts || p.target_counts() > n.soft_limit_max_counts)) {
       FUZZ_CHECK(has_stop && p.target_counts() == stop_target);
     }
+    // (A stream that underran before its first reference gives none: the axis keeps its own target, flag off.)
+    if ((node.status().flags & protocol::kFlagStreamActive) != 0) {
+      FUZZ_CHECK(t.target_counts >= n.soft_limit_min_counts && t.target_counts <= n.soft_limit_max_counts);
+    }
   }
   std::int32_t stop_target = 0;
   bool has_stop = false;
@@ -172,11 +203,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::size_t head = 0;
   std::size_t count = 0;
   int ticks = 0;
+  std::uint16_t sequence = 0;
   static const bool trace = std::getenv("FUZZ_TRACE") != nullptr;  // a crash's story, frame by frame
   while (!in.empty() && ticks < 3000) {
     const std::uint8_t op = in.u8();
     if (op < 160) {  // a frame for the node's queue
-      const hal::CanFrame f = next_frame(in);
+      const hal::CanFrame f = next_frame(in, sequence);
       if (count < kQueue && rig.host.send(f) == hal::CanStatus::ok) pending[(head + count++) % kQueue] = f;
       if (trace) {
         std::fprintf(stderr, "frame id 0x%03x len %u flags %u data", static_cast<unsigned>(f.id), f.len, f.flags);

@@ -16,7 +16,13 @@ bool same(const Request& a, const Request& b) {
   return a.kind == b.kind && a.command == b.command && a.raw_command == b.raw_command && a.error == b.error &&
          a.target_counts == b.target_counts && a.max_velocity_mps == b.max_velocity_mps &&
          a.max_acceleration_mps2 == b.max_acceleration_mps2 && a.param == b.param && a.raw_param == b.raw_param &&
-         a.value.bits == b.value.bits && a.sync_ticks == b.sync_ticks;
+         a.value.bits == b.value.bits && a.sync_ticks == b.sync_ticks && a.stream_begin.start == b.stream_begin.start &&
+         a.stream_begin.period_ticks == b.stream_begin.period_ticks &&
+         a.stream_begin.timeout_10ticks == b.stream_begin.timeout_10ticks &&
+         a.stream_begin.start_on_sync == b.stream_begin.start_on_sync &&
+         a.stream_begin.velocity_shift == b.stream_begin.velocity_shift && a.point.sequence == b.point.sequence &&
+         a.point.position_counts == b.point.position_counts && a.point.has_velocity == b.point.has_velocity &&
+         a.point.velocity == b.point.velocity && a.point.last == b.point.last;
 }
 
 bool same(const Reply& a, const Reply& b) {
@@ -32,7 +38,10 @@ bool same(const Reply& a, const Reply& b) {
          a.value.bits == b.value.bits && a.error == b.error && a.error_command == b.error_command &&
          a.error_param == b.error_param && a.error_detail == b.error_detail && a.heartbeat_state == b.heartbeat_state &&
          a.heartbeat_counter == b.heartbeat_counter && a.ack_command == b.ack_command && d.state == e.state &&
-         d.fault == e.fault && d.error_code == e.error_code && d.object == e.object && d.abort_code == e.abort_code;
+         d.fault == e.fault && d.error_code == e.error_code && d.object == e.object && d.abort_code == e.abort_code &&
+         a.stream.state == b.stream.state && a.stream.accepted == b.stream.accepted &&
+         a.stream.underruns == b.stream.underruns && a.stream.gaps == b.stream.gaps && a.stream.late == b.stream.late &&
+         a.stream.overruns == b.stream.overruns && a.stream.invalid == b.stream.invalid;
 }
 
 // The frame a host would send for a decoded request.
@@ -42,6 +51,9 @@ hal::CanFrame encode_request(const Request& r, std::uint8_t node) {
     case Command::move: return encode_move(node, r.target_counts, r.max_velocity_mps, r.max_acceleration_mps2);
     case Command::set_param: return encode_set_param(node, r.param, r.value);
     case Command::get_param: return encode_get_param(node, r.param);
+    case Command::stream_begin: return encode_stream_begin(node, r.stream_begin);
+    case Command::stream_point:
+    case Command::stream_last: return encode_stream_point(node, r.point);
     default: return encode_simple(node, r.command);
   }
 }
@@ -56,6 +68,7 @@ hal::CanFrame encode(const Reply& r) {
     case Reply::Kind::heartbeat: return encode_heartbeat(r.node, r.heartbeat_state, r.heartbeat_counter);
     case Reply::Kind::ack: return encode_ack(r.node, r.ack_command);
     case Reply::Kind::drive_status: return encode_drive_status(r.node, r.drive);
+    case Reply::Kind::stream_status: return encode_stream_status(r.node, r.stream);
     case Reply::Kind::none: break;
   }
   return {};
@@ -67,7 +80,7 @@ void check_request(const hal::CanFrame& f, std::uint8_t node) {
     case Request::Kind::ignore: FUZZ_CHECK(r.error == ErrorCode::none); return;
     case Request::Kind::conflict: FUZZ_CHECK((f.id >> 5) == node); return;
     case Request::Kind::invalid:
-      FUZZ_CHECK(r.error != ErrorCode::none && static_cast<std::uint8_t>(r.error) <= 12);
+      FUZZ_CHECK(r.error != ErrorCode::none && static_cast<std::uint8_t>(r.error) <= 13);
       FUZZ_CHECK((f.id >> 5) == node && node != kBroadcastNode);
       return;
     case Request::Kind::sync:
@@ -77,7 +90,12 @@ void check_request(const hal::CanFrame& f, std::uint8_t node) {
     case Request::Kind::command: {
       FUZZ_CHECK((f.id >> 5) == node && node != kBroadcastNode);
       const auto c = static_cast<std::uint8_t>(r.command);
-      FUZZ_CHECK(c >= 0x01 && c <= 0x07);
+      FUZZ_CHECK(c >= 0x01 && c <= 0x0B);
+      if (r.command == Command::stream_begin) {
+        FUZZ_CHECK(r.stream_begin.period_ticks >= 1 && r.stream_begin.period_ticks <= kStreamMaxPeriodTicks);
+        FUZZ_CHECK(r.stream_begin.velocity_shift <= kStreamMaxVelocityShift);
+        FUZZ_CHECK(!r.stream_begin.start_on_sync || r.stream_begin.start >= 1);
+      }
       FUZZ_CHECK(std::isfinite(r.max_velocity_mps) && r.max_velocity_mps >= 0.0F);
       FUZZ_CHECK(std::isfinite(r.max_acceleration_mps2) && r.max_acceleration_mps2 >= 0.0F);
       if (r.command == Command::set_param) {

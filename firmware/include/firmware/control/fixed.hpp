@@ -133,6 +133,12 @@ constexpr Torque mul_minus_self(Gain g, Torque r) noexcept {
   const std::int64_t p = Torque::round_shift(static_cast<std::int64_t>(g.raw()) * r.raw(), Gain::kFracBits);
   return Torque::from_raw(Torque::saturate(p - r.raw()));
 }
+// The same e' = g*r - r from gm1 = g - 1 (exact in Q7.24): one product, and for 0 <= g <= 1 (|gm1| <= 1) the result
+// is no larger than r, so it needs no saturation; bit for bit the value of mul_minus_self(g, r).
+constexpr Torque mul_minus_self(Gain /*g*/, Gain gm1, Torque r) noexcept {
+  return Torque::from_raw(
+      static_cast<std::int32_t>(Torque::round_shift(static_cast<std::int64_t>(gm1.raw()) * r.raw(), Gain::kFracBits)));
+}
 constexpr Torque add_mul(Torque a, Gain g, Torque r) noexcept {
   const std::int64_t p = Torque::round_shift(static_cast<std::int64_t>(g.raw()) * r.raw(), Gain::kFracBits);
   return Torque::from_raw(Torque::saturate(a.raw() + p));
@@ -154,6 +160,7 @@ constexpr float innovation(std::int32_t counts, float e, float v) noexcept {
   return static_cast<float>(counts) - e - v;
 }
 constexpr float mul_minus_self(float g, float r) noexcept { return g * r - r; }
+constexpr float mul_minus_self(float g, float /*gm1*/, float r) noexcept { return g * r - r; }
 constexpr float add_mul(float a, float g, float r) noexcept { return a + g * r; }
 constexpr float add_capped(float a, float b, float cap) noexcept {
   const float sum = a + b;

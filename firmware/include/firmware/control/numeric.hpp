@@ -15,6 +15,9 @@ struct FloatNumeric {
   static constexpr Value value(float x) noexcept { return x; }
   static constexpr Gain gain(float x) noexcept { return x; }
   static constexpr float to_float(Value v) noexcept { return v; }
+  // to_float(v) * k as one product: scaled(v, raw_scale(k)), with raw_scale() computed at configure time.
+  static constexpr float raw_scale(float k) noexcept { return k; }
+  static constexpr float scaled(Value v, float raw_k) noexcept { return v * raw_k; }
   static constexpr Value from_counts(std::int32_t n) noexcept { return static_cast<float>(n); }
 };
 
@@ -25,6 +28,9 @@ struct FixedNumeric {
   static constexpr Value value(float x) noexcept { return Torque::from_float(x); }
   static constexpr Gain gain(float x) noexcept { return control::Gain::from_float(x); }
   static constexpr float to_float(Value v) noexcept { return v.to_float(); }
+  // The same value as to_float(v) * k (scaling by 2^-16 is exact in float), one multiplication fewer.
+  static constexpr float raw_scale(float k) noexcept { return k / static_cast<float>(1 << Torque::kFracBits); }
+  static constexpr float scaled(Value v, float raw_k) noexcept { return static_cast<float>(v.raw()) * raw_k; }
   static constexpr Value from_counts(std::int32_t n) noexcept { return Torque::from_int(n); }
 };
 

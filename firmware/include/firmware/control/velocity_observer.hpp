@@ -53,8 +53,10 @@ class VelocityObserver {
   using V = typename N::Value;
   using G = typename N::Gain;
 
+  // alpha in (0, 1], beta in (0, 2) (observer_gains()).
   void configure(G alpha, G beta) noexcept {
     alpha_ = alpha;
+    alpha_m1_ = alpha - G(1);
     beta_ = beta;
     primed_ = false;
   }
@@ -76,7 +78,7 @@ class VelocityObserver {
     delta_ = d;
     // Innovation y_k - (x_position + v) with x_position = y_{k-1} + e: r = dy - e - v (one saturation in fixed).
     const V r = innovation(d, e_, v_);
-    e_ = mul_minus_self(alpha_, r);  // x_position + v + alpha*r - y_k = (alpha - 1)*r
+    e_ = mul_minus_self(alpha_, alpha_m1_, r);  // x_position + v + alpha*r - y_k = (alpha - 1)*r
     v_ = add_mul(v_, beta_, r);
     return v_;
   }
@@ -86,6 +88,7 @@ class VelocityObserver {
 
  private:
   G alpha_{};
+  G alpha_m1_{};  // alpha - 1
   G beta_{};
   V e_{};  // position estimate minus the last count [counts]
   V v_{};  // velocity estimate [counts per tick]
