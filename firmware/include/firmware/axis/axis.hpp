@@ -194,7 +194,7 @@ class BasicAxis {
   hal::Drive& drive_;
   AxisParams params_{};
   LawConfig<N> law_{};
-  float cpw_to_mps_ = 0.0F;  // one count per velocity window (per tick with the observer), in m/s
+  float cpw_to_mps_ = 0.0F;           // one count per velocity window (per tick with the observer), in m/s
   float velocity_to_mps_raw_ = 0.0F;  // the same for N's raw velocity (N::raw_scale)
   control::VelocityEstimator estimator_{};
   control::VelocityObserver<N> observer_{};
