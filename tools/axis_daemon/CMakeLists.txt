@@ -6,4 +6,5 @@ target_include_directories(axisd_options PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(axisd_options PUBLIC axis_tool_common)
 
 add_executable(axisd main.cpp stats.cpp)
-target_link_libraries(axisd PRIVATE axisd_options axis_firmware axis_sim_hal axis_socketcan axis_hal_linux)
+# --stage-axis takes an XY stage axis's setup from axis-sim track's library (track_run.hpp), so that the two agree.
+target_link_libraries(axisd PRIVATE axisd_options axis_firmware axis_sim_hal axis_sim_lib axis_socketcan axis_hal_linux)

@@ -24,8 +24,10 @@
 #include "options.hpp"
 #include "sim_hal/loopback_can.hpp"
 #include "sim_hal/plant.hpp"
+#include "sim_hal/sim_axis.hpp"
 #include "sim_hal/sim_drive.hpp"
 #include "stats.hpp"
+#include "track_run.hpp"
 
 namespace {
 
@@ -306,16 +308,37 @@ int main(int argc, char** argv) {
   // axis-sim's defaults reproduce. The certificate takes the drive's transport delay (Axis::configure).
   firmware::control::CompensatorKind kind{};
   (void)firmware::axis::compensator_from_name(o.compensator.c_str(), kind);  // checked by the option parser
-  const firmware::axis::AxisParams ap = firmware::axis::shipped_params(kind);
+  firmware::axis::AxisParams ap = firmware::axis::shipped_params(kind);
+  // --stage-axis: one axis of the XY stage exactly as axis-sim track sets it up (its plant, drive and parameters).
+  std::optional<axis_sim::StageAxisSetup> stage;
+  if (!o.stage_axis.empty()) {
+    axis_sim::TrackConfig tc;
+    tc.base.compensator = o.compensator;
+    try {
+      stage = axis_sim::stage_axis_setup(tc, o.stage_axis[0]);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "axisd: --stage-axis: %s\n", e.what());
+      return 1;
+    }
+    ap = stage->axis;
+  }
   const double period_s = 1.0 / ap.control_rate_hz;
 
   Backend backend;
   std::optional<sim_hal::Plant> plant;
   std::optional<sim_hal::SimDrive> sim;
+  std::unique_ptr<sim_hal::SimAxis> stage_sim;
   std::unique_ptr<hal::socketcan::SocketCanBus> drive_bus;
   std::optional<hal::cia402::Cia402Drive> master;
   hal::Drive* drive = nullptr;
-  if (o.drive == "sim") {
+  if (stage) {
+    sim_hal::SimDriveParams dp = stage->drive;
+    dp.delay_ticks = o.drive_delay_ticks;  // both 0 unless asked
+    dp.rated_torque_milli = static_cast<std::uint32_t>(o.drive_rated_torque_mN);
+    stage_sim = std::make_unique<sim_hal::SimAxis>(stage->plant, stage->model, dp);
+    backend.sim = &stage_sim->drive();
+    drive = &stage_sim->drive();
+  } else if (o.drive == "sim") {
     plant.emplace(sim_hal::PlantParams{});  // the paper's plant (sim_hal/plant.hpp), as axis-sim's default
     plant->reset(o.initial_position_m);
     sim_hal::SimDriveParams dp;
@@ -378,10 +401,11 @@ int main(int argc, char** argv) {
   std::signal(SIGUSR1, on_report);
   if (!o.lockstep && o.realtime_priority) try_realtime(o.quiet);
   if (!o.quiet) {
-    std::fprintf(stderr, "axisd: node %d on %s, %s, %g Hz, compensator %s, drive %s%s%s\n", o.node, o.iface.c_str(),
+    std::fprintf(stderr, "axisd: node %d on %s, %s, %g Hz, compensator %s, drive %s%s%s%s%s\n", o.node, o.iface.c_str(),
                  o.lockstep ? "lock-step (SYNC frames advance time)" : "real time", ap.control_rate_hz,
                  o.compensator.c_str(), o.drive.c_str(), o.drive == "cia402" ? " on " : "",
-                 o.drive == "cia402" ? o.drive_iface.c_str() : "");
+                 o.drive == "cia402" ? o.drive_iface.c_str() : "", stage ? ", XY stage axis " : "",
+                 stage ? o.stage_axis.c_str() : "");
   }
   boot_drive(backend, period_s, o.quiet);
 

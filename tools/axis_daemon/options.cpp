@@ -120,6 +120,12 @@ void build(CLI::App& app, Options& o) {
              dflt + std::to_string(d.drive_rated_torque_mN) + "]",
          integer(o.drive_rated_torque_mN, 0, 1000000000),
          "--drive-rated-torque-mN must be an integer >= 0 (mN; 0: exact commands)");
+  valued("--stage-axis", "AXIS",
+         "sim: x | y, run that axis of the XY stage (sim_hal/xy_stage.hpp) with exactly the plant and parameters "
+         "`axis-sim track` gives it (gains scaled with the axis's mass, the compensator's forces with its friction, "
+         "the feed-forward from its J and B; --compensator as given), instead of the paper's plant with the shipped "
+         "parameters; for axisctl track's comparison with axis-sim track (docs/tracking.md \"Over CAN\")",
+         one_of(o.stage_axis, {"x", "y"}), "--stage-axis must be x or y");
   valued("--drive-iface", "IFACE",
          "cia402: the drive's CAN interface; must differ from --iface (the setpoint protocol's ids overlap "
          "CANopen's, docs/cia402.md)" +
@@ -200,6 +206,10 @@ bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
     error =
         "--drive-iface must differ from --iface: the drive has its own bus (the setpoint protocol's ids "
         "overlap CANopen's; docs/cia402.md)";
+    return false;
+  }
+  if (!o.stage_axis.empty() && (o.drive != "sim" || o.initial_position_m != 0.0)) {
+    error = "--stage-axis is the simulated drive's plant (--drive sim), starting at 0 (no --initial-position)";
     return false;
   }
   if (o.drive_consumer_ms <= o.drive_heartbeat_ms) {

@@ -22,11 +22,14 @@ struct Options {
   bool quiet = false;
   // The drive backend: "sim" (the simulated plant in process) or "cia402" (a CiA 402 drive over CAN).
   std::string drive = "sim";
-  int drive_delay_ticks = 0;          // sim: the transport delay the simulated drive adds (0..8 ticks)
-  int drive_rated_torque_mN = 0;      // sim: round commands to per mille of this rated torque, as over CAN (0: off)
-  std::string drive_iface = "vcan1";  // cia402: the drive's CAN interface (its own bus: docs/cia402.md)
-  int drive_node = 1;                 // cia402: the drive's CANopen node id, 1..127
-  int tpdo_window_us = 500;           // cia402, real time: how long after SYNC the tick waits for the TPDO(s)
+  int drive_delay_ticks = 0;      // sim: the transport delay the simulated drive adds (0..8 ticks)
+  int drive_rated_torque_mN = 0;  // sim: round commands to per mille of this rated torque, as over CAN (0: off)
+  // sim: "" the paper's plant with the shipped parameters; "x" or "y": that axis of the XY stage with the plant and
+  // parameters `axis-sim track` gives it (tools/axis_sim/track_run.hpp stage_axis_setup; docs/tracking.md)
+  std::string stage_axis;
+  std::string drive_iface = "vcan1";           // cia402: the drive's CAN interface (its own bus: docs/cia402.md)
+  int drive_node = 1;                          // cia402: the drive's CANopen node id, 1..127
+  int tpdo_window_us = 500;                    // cia402, real time: how long after SYNC the tick waits for the TPDO(s)
   std::string drive_reaction = "zero-torque";  // cia402: zero-torque | quick-stop on a fault
   bool drive_velocity_tpdo = false;            // cia402: map velocity actual value into TPDO2
   int drive_heartbeat_ms = 100;                // cia402: the drive's heartbeat producer time (0x1017)

@@ -55,6 +55,8 @@ void print_help() {
       "  --send-velocity 0|1     circle, square: send velocity and acceleration with each setpoint [default 1]\n"
       "  --measure WORD          tool | motor: what the report measures on a two-mass axis [default tool: the load]\n"
       "  --fs-equals-fc 0|1      experiment: the stage's break-away friction equal to its Coulomb friction [0]\n"
+      "  --can-velocity-shift K  send the setpoints as STREAM_POINT carries them over CAN (axisctl track): the\n"
+      "                          velocity rounded to an i16 in 2^K counts/s, no acceleration [default -1: floats]\n"
       "\n"
       "output options:\n"
       "  --json                  the report as one JSON object (fields: docs/tracking.md)\n"
@@ -78,7 +80,9 @@ bool number(const char* text, double& out) {
   return end != text && *end == '\0' && std::isfinite(out);
 }
 
-tools_common::Json stream_json(const firmware::axis::StreamCounters& c) {
+}  // namespace
+
+tools_common::Json track_stream_json(const firmware::axis::StreamCounters& c) {
   tools_common::Json j;
   j["accepted"] = c.accepted;
   j["underruns"] = c.underruns;
@@ -90,7 +94,7 @@ tools_common::Json stream_json(const firmware::axis::StreamCounters& c) {
   return j;
 }
 
-tools_common::Json report_json(const TrackConfig& tc, const TrackResult& r) {
+tools_common::Json track_report_json(const TrackConfig& tc, const TrackResult& r) {
   using tools_common::json_number;
   tools_common::Json j;
   j["command"] = "track";
@@ -111,6 +115,7 @@ tools_common::Json report_json(const TrackConfig& tc, const TrackResult& r) {
   j["count_m"] = json_number(r.count_m, 9);
   j["stream_rate_hz"] = json_number(tc.stream_rate_hz, 9);
   j["start_tick"] = tc.start_tick;
+  if (tc.can_velocity_shift >= 0) j["can_velocity_shift"] = tc.can_velocity_shift;
   j["first_stream_tick"] = {{"x", r.first_stream_tick_x}, {"y", r.first_stream_tick_y}};
   j["rms_contour_error_m"] = json_number(r.contour.rms_m, 9);
   j["max_contour_error_m"] = json_number(r.contour.max_m, 9);
@@ -132,18 +137,18 @@ tools_common::Json report_json(const TrackConfig& tc, const TrackResult& r) {
   }
   j["fault"] = {{"x", firmware::axis::to_string(static_cast<firmware::axis::Fault>(r.fault_x))},
                 {"y", firmware::axis::to_string(static_cast<firmware::axis::Fault>(r.fault_y))}};
-  j["stream"] = {{"x", stream_json(r.stream_x)}, {"y", stream_json(r.stream_y)}};
+  j["stream"] = {{"x", track_stream_json(r.stream_x)}, {"y", track_stream_json(r.stream_y)}};
   return j;
 }
 
-void print_table(const TrackConfig& tc, const TrackResult& r) {
+void print_track_table(const char* tool, const TrackConfig& tc, const TrackResult& r) {
   const double c = r.count_m;
   const std::string feed = tc.path.kind == "csv"
                                ? std::string()
                                : ", feed " + std::to_string(std::lround(tc.path.feed_mps * 60000.0)) + " mm/min";
-  std::printf("axis-sim track: %s%s, %s plant, %s, %s, feed-forward %s (sign of %s), 1 count = %g um\n",
-              tc.path.kind.c_str(), feed.c_str(), tc.plant.c_str(), tc.base.compensator.c_str(),
-              tc.base.numeric.c_str(), tc.feedforward ? "on" : "off", tc.ff_sign.c_str(), c * 1e6);
+  std::printf("%s: %s%s, %s plant, %s, %s, feed-forward %s (sign of %s), 1 count = %g um\n", tool, tc.path.kind.c_str(),
+              feed.c_str(), tc.plant.c_str(), tc.base.compensator.c_str(), tc.base.numeric.c_str(),
+              tc.feedforward ? "on" : "off", tc.ff_sign.c_str(), c * 1e6);
   std::printf("  streams started on tick %u (x) and %u (y)\n", r.first_stream_tick_x, r.first_stream_tick_y);
   if (tc.path.kind == "circle") {
     const auto& k = r.circle;
@@ -166,6 +171,8 @@ void print_table(const TrackConfig& tc, const TrackResult& r) {
                 firmware::axis::to_string(static_cast<firmware::axis::Fault>(i == 0 ? r.fault_x : r.fault_y)));
   }
 }
+
+namespace {
 
 bool write_series(const std::string& file, const TrackResult& r) {
   std::ofstream f(file);
@@ -196,11 +203,16 @@ int track_main(int argc, char** argv) {
   };
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    static const char* const kOwn[] = {
-        "--path",          "--radius",        "--feed",        "--direction", "--start-angle", "--side",
-        "--corner-radius", "--path-csv",      "--feedforward", "--ff-sign",   "--stream-rate", "--lead-periods",
-        "--start-tick",    "--send-velocity", "--csv",         "--plot",      "--measure",     "--mass-scaled-gains",
-        "--fs-equals-fc"};
+    static const char* const kOwn[] = {"--path",          "--radius",
+                                       "--feed",          "--direction",
+                                       "--start-angle",   "--side",
+                                       "--corner-radius", "--path-csv",
+                                       "--feedforward",   "--ff-sign",
+                                       "--stream-rate",   "--lead-periods",
+                                       "--start-tick",    "--send-velocity",
+                                       "--csv",           "--plot",
+                                       "--measure",       "--mass-scaled-gains",
+                                       "--fs-equals-fc",  "--can-velocity-shift"};
     bool own = false;
     for (const char* k : kOwn) own = own || a == k;
     if (!own) {
@@ -254,6 +266,9 @@ int track_main(int argc, char** argv) {
       tc.lead_periods = static_cast<int>(x);
     } else if (a == "--start-tick") {
       tc.start_tick = static_cast<int>(x);
+    } else if (a == "--can-velocity-shift") {
+      if (x != std::floor(x) || x < -1 || x > 15) return fail("--can-velocity-shift must be an integer in [-1, 15]");
+      tc.can_velocity_shift = static_cast<int>(x);
     }
   }
   Options o;
@@ -273,11 +288,11 @@ int track_main(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {
     return fail(e.what());
   }
-  const tools_common::Json j = report_json(tc, r);
+  const tools_common::Json j = track_report_json(tc, r);
   if (o.json) {
     std::printf("%s\n", tools_common::json_text(j).c_str());
   } else {
-    print_table(tc, r);
+    print_track_table("axis-sim track", tc, r);
   }
   const std::string series = !csv_out.empty() ? csv_out : (png.empty() ? std::string() : png + ".csv");
   if (!series.empty() && !write_series(series, r)) {

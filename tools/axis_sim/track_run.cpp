@@ -1,5 +1,6 @@
 #include "track_run.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -37,8 +38,7 @@ firmware::axis::FfSignSource ff_sign(const std::string& s) {
   throw std::invalid_argument("ff-sign must be pd, sum or ff");
 }
 
-template <typename N>
-void setup(AxisRig<N>& rig, const TrackConfig& tc, const sim_hal::AxisPlantSetup& s, double friction_scale) {
+StageAxisSetup make_setup(const TrackConfig& tc, const sim_hal::AxisPlantSetup& s, double friction_scale) {
   SimConfig c = tc.base;
   c.plant = s.plant;
   if (tc.fs_equals_fc) {  // an experiment: the stage's friction without its break-away hump
@@ -53,28 +53,35 @@ void setup(AxisRig<N>& rig, const TrackConfig& tc, const sim_hal::AxisPlantSetup
   // The two-mass axis of 8/10 (sim_config's plant_model: motor_share, resonance_hz, damping_ratio) on this axis's
   // mass and friction; the certificate's model is the rigid one either way.
   c.plant_model = tc.plant;
-  sim_hal::PlantModelParams model = plant_model(c);
+  StageAxisSetup out;
+  out.model = plant_model(c);
   c.plant_model = "rigid";
   for (double* f : {&c.fo_pos, &c.fo_neg, &c.fu_pos, &c.fu_neg, &c.f_hat_pos, &c.f_hat_neg}) *f *= friction_scale;
   if (const std::string err = check(c); !err.empty()) throw std::invalid_argument(err);
-  model.encoder_side = c.encoder_side == "load" ? sim_hal::EncoderSide::load : sim_hal::EncoderSide::motor;
-  sim_hal::SimDriveParams dp;
-  dp.metres_per_count = c.encoder_resolution_m;
-  dp.torque_limit = c.torque_limit;
-  dp.delay_ticks = c.drive_delay_ticks;
-  rig.sim = std::make_unique<sim_hal::SimAxis>(c.plant, model, dp);
-  rig.two_mass = tc.measure_motor ? nullptr : dynamic_cast<const sim_hal::StateSpacePlant<2>*>(rig.sim->axis_plant());
-  rig.axis = std::make_unique<firmware::axis::BasicAxis<N>>(rig.sim->drive());
-  firmware::axis::AxisParams a = to_axis_params(c);
+  out.model.encoder_side = c.encoder_side == "load" ? sim_hal::EncoderSide::load : sim_hal::EncoderSide::motor;
+  out.plant = c.plant;
+  out.drive.metres_per_count = c.encoder_resolution_m;
+  out.drive.torque_limit = c.torque_limit;
+  out.drive.delay_ticks = c.drive_delay_ticks;
+  firmware::axis::AxisParams& a = out.axis;
+  a = to_axis_params(c);
   a.feedforward.enabled = tc.feedforward;
   a.feedforward.viscous_Nspm = static_cast<float>(s.plant.B_Nspm / s.plant.Kt);
   a.feedforward.inertia_kg = static_cast<float>(s.plant.J_kg / s.plant.Kt);
   a.feedforward.sign_source = ff_sign(tc.ff_sign);
-  if (const auto e = rig.axis->configure(a); e != firmware::axis::ParamError::ok) {
+  return out;
+}
+
+template <typename N>
+void setup(AxisRig<N>& rig, const TrackConfig& tc, const StageAxisSetup& s) {
+  rig.sim = std::make_unique<sim_hal::SimAxis>(s.plant, s.model, s.drive);
+  rig.two_mass = tc.measure_motor ? nullptr : dynamic_cast<const sim_hal::StateSpacePlant<2>*>(rig.sim->axis_plant());
+  rig.axis = std::make_unique<firmware::axis::BasicAxis<N>>(rig.sim->drive());
+  if (const auto e = rig.axis->configure(s.axis); e != firmware::axis::ParamError::ok) {
     throw std::invalid_argument(std::string("the firmware refused the parameters: ") + firmware::axis::to_string(e));
   }
   rig.axis->enable();
-  rig.stream.set_tick_rate_hz(a.control_rate_hz);
+  rig.stream.set_tick_rate_hz(s.axis.control_rate_hz);
 }
 
 template <typename N>
@@ -89,13 +96,12 @@ TrackResult run_with(const TrackConfig& tc) {
     throw std::invalid_argument("stream-rate must divide the control rate (1 to 1000 ticks per setpoint)");
   }
   if (tc.lead_periods < 2 || tc.lead_periods > 30) throw std::invalid_argument("lead-periods must be in [2, 30]");
+  if (tc.can_velocity_shift > 15) throw std::invalid_argument("the CAN velocity shift must be in [0, 15]");
   if (tc.start_tick < 1 || tc.start_tick > 100000) throw std::invalid_argument("start-tick must be in [1, 100000]");
   const Path path(tc.path);
-  const sim_hal::XYStagePlants stage = sim_hal::xy_stage_plants(sim_hal::XYStageParams{});
   AxisRig<N> rx, ry;
-  const double fx = stage.x.plant.friction.fc_pos_N;
-  setup(rx, tc, stage.x, 1.0);
-  setup(ry, tc, stage.y, stage.y.plant.friction.fc_pos_N / fx);
+  setup(rx, tc, stage_axis_setup(tc, 'x'));
+  setup(ry, tc, stage_axis_setup(tc, 'y'));
 
   const double count = tc.base.encoder_resolution_m, dt = 1.0 / rate, t_setpoint = period * dt;
   const int last = static_cast<int>(std::ceil(path.duration_s() / t_setpoint - 1e-9));
@@ -115,6 +121,12 @@ TrackResult run_with(const TrackConfig& tc) {
     s.has_velocity = s.has_acceleration = derivatives;
     s.velocity_cps = static_cast<float>((is_x ? p.vx_mps : p.vy_mps) / count);
     s.accel_cps2 = static_cast<float>((is_x ? p.ax_mps2 : p.ay_mps2) / count);
+    if (tc.can_velocity_shift >= 0) {  // as the node converts a STREAM_POINT (firmware/src/axis_node.cpp)
+      s.has_acceleration = false;
+      s.accel_cps2 = 0.0F;
+      s.velocity_cps = static_cast<float>(can_velocity_field(s.velocity_cps, tc.can_velocity_shift)) *
+                       static_cast<float>(1U << static_cast<unsigned>(tc.can_velocity_shift));
+    }
     s.last = i == last;
     return rig.stream.push(s);
   };
@@ -182,6 +194,25 @@ TrackResult run_with(const TrackConfig& tc) {
 }
 
 }  // namespace
+
+StageAxisSetup stage_axis_setup(const TrackConfig& tc, char axis) {
+  if (axis != 'x' && axis != 'y') throw std::invalid_argument("the stage's axes are x and y");
+  const sim_hal::XYStagePlants stage = sim_hal::xy_stage_plants(sim_hal::XYStageParams{});
+  const double fx = stage.x.plant.friction.fc_pos_N;
+  if (axis == 'x') return make_setup(tc, stage.x, 1.0);
+  return make_setup(tc, stage.y, stage.y.plant.friction.fc_pos_N / fx);
+}
+
+std::int16_t can_velocity_field(double velocity_cps, int shift) {
+  const double v = std::nearbyint(velocity_cps / std::ldexp(1.0, shift));
+  return static_cast<std::int16_t>(std::clamp(v, -32768.0, 32767.0));
+}
+
+int can_velocity_shift_for(double max_velocity_cps) {
+  int k = 0;
+  while (k < 15 && std::fabs(max_velocity_cps) / std::ldexp(1.0, k) > 32767.0) k++;
+  return k;
+}
 
 TrackResult run_track(const TrackConfig& cfg) {
   if (cfg.base.numeric == "fixed") return run_with<firmware::control::FixedNumeric>(cfg);

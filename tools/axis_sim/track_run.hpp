@@ -6,8 +6,12 @@
 #include <string>
 #include <vector>
 
+#include "firmware/axis/params.hpp"
 #include "firmware/axis/setpoint_stream.hpp"
 #include "sim_config.hpp"
+#include "sim_hal/plant.hpp"
+#include "sim_hal/plant_model.hpp"
+#include "sim_hal/sim_drive.hpp"
 #include "track_metrics.hpp"
 #include "track_path.hpp"
 
@@ -27,7 +31,26 @@ struct TrackConfig {
   bool mass_scaled_gains = true;   // Kp, Kd of base are for base.plant.J_kg: scaled to each axis's mass
   bool measure_motor = false;      // two-mass: measure the motor's position instead of the tool's (the load)
   bool fs_equals_fc = false;       // experiment: each axis's break-away friction set to its Coulomb friction
+  // -1: setpoints as floats (velocity and acceleration). >= 0: as STREAM_POINT carries them over CAN (axisctl
+  // track): position and a velocity rounded to an i16 in 2^velocity_shift counts/s, no acceleration.
+  int can_velocity_shift = -1;
 };
+
+// One axis of the XY stage as `axis-sim track` runs it: its plant (sim_hal::xy_stage_plants), the simulated drive's
+// parameters and the firmware's parameters (gains scaled with the mass, the compensator's forces with the friction,
+// the feed-forward from the axis's own J and B). axisd --stage-axis runs exactly this. Throws std::invalid_argument.
+struct StageAxisSetup {
+  sim_hal::PlantParams plant;
+  sim_hal::PlantModelParams model;
+  sim_hal::SimDriveParams drive;
+  firmware::axis::AxisParams axis;
+};
+StageAxisSetup stage_axis_setup(const TrackConfig& tc, char axis);  // axis: 'x' or 'y'
+
+// The velocity as a DLC-8 STREAM_POINT carries it: round(v / 2^shift), saturated to i16.
+std::int16_t can_velocity_field(double velocity_cps, int shift);
+// The smallest shift in [0, 15] for which |velocity| up to max_velocity_cps fits an i16.
+int can_velocity_shift_for(double max_velocity_cps);
 
 struct AxisSeries {
   std::vector<double> ref_m, pos_m, u, u_f, u_c;
