@@ -165,6 +165,43 @@ const std::vector<CommandSpec>& commands() {
        {{"count", "N", "stop after N rows"},
         {"duration", "S", "stop after S seconds (default without --count: until interrupted)"},
         {"nodes", "LIST", "comma-separated nodes to stream (default: --node)"}}},
+      {"track",
+       "",
+       0,
+       0,
+       "two axes follow a streamed path (circle, square, CSV) over CAN; the circular test's report",
+       "X on --x-node and Y on --y-node follow the path of `axis-sim track` (the same path options; lengths in mm,\n"
+       "feeds in mm/min) as a setpoint stream (STREAM_BEGIN, STREAM_POINT, STREAM_LAST; docs/protocol.md): both axes\n"
+       "are enabled, both streams begin with start_on_sync and are released by one SYNC, so they start on the same\n"
+       "tick (printed, from the first STATUS with stream_active and its MOTION tick). The points carry the position\n"
+       "offset by the axis's position at the start and the velocity in 2^k counts/s, k the smallest that fits the\n"
+       "feed in an i16 (csv: positions only). With --lockstep axisctl sends SYNC(1) per tick and reads every STATUS:\n"
+       "deterministic, one sample per tick; in real time the points go out on the host clock and the samples are\n"
+       "the STATUS frames at the node's status rate. Report: as axis-sim track (table, or --json with its fields,\n"
+       "docs/tracking.md), measured on the encoder counts. A refused point (ERROR stream_refused: gap, late,\n"
+       "overrun, ...) exits 2, an axis fault (stream_timeout after an underrun) exits 5; both axes are then sent\n"
+       "STREAM_ABORT.\n",
+       {{"x-node", "N", "the X axis's node (default 1)"},
+        {"y-node", "N", "the Y axis's node (default 2)"},
+        {"path", "WORD", "circle | square | csv (default circle)"},
+        {"radius", "MM", "circle radius (default 25)"},
+        {"feed", "MM_PER_MIN", "path speed (default 2000); rises and falls smoothly over a quarter turn"},
+        {"direction", "WORD", "ccw | cw (default ccw)"},
+        {"start-angle", "DEG", "where the tool starts on the circle, seen from its centre (default 0: on +x)"},
+        {"side", "MM", "square: side length (default 50)"},
+        {"corner-radius", "MM", "square: corner radius (default 5)"},
+        {"path-csv", "FILE", "csv: rows t,x,y (s, m, m), sent as positions only"},
+        {"stream-rate", "HZ", "setpoints per second, dividing the node's control rate (default 1000)"},
+        {"lead-periods", "N", "how many setpoint periods ahead of the tick axisctl sends (default 3, >= 2)"},
+        {"start-after", "TICKS", "the streams start this many ticks after the releasing SYNC (default 10)"},
+        {"stream-timeout", "TICKS",
+         "the hold after an underrun before the stream_timeout fault, 10..2550 in tens "
+         "(default 100)"},
+        {"settle", "S", "run on after the path's end, seconds (default 0.2)"},
+        {"no-velocity", nullptr, "send positions only (DLC 6; the node's Catmull-Rom tangents)"},
+        {"csv", "FILE",
+         "per sample: tick_x, tick_y, t_s, x_counts, y_counts, x_m, y_m, ux, ucx, uy, ucy, "
+         "flags_x, flags_y (t_s from the streams' first tick)"}}},
       {"heartbeat",
        "",
        0,

@@ -50,6 +50,7 @@ std::optional<Reply> Client::wait_for(Match match, std::int64_t deadline_ns) {
     const hal::CanStatus s = bus_.receive(f);
     if (s == hal::CanStatus::ok) {
       const Reply r = protocol::decode_reply(f);
+      if (r.kind != Reply::Kind::none && observer) observer(r);
       if (r.kind != Reply::Kind::none && match(r)) return r;
       continue;
     }

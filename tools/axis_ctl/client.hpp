@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -51,6 +52,10 @@ class Client {
   // The next STATUS+MOTION pair of every node in `nodes` (in that order). Lock-step: sends SYNC(ticks) and returns
   // the pairs that answer it (their MOTION tick is the one the SYNC leads to); real time: the next pairs sent.
   std::vector<StatusPair> next_pairs(const std::vector<std::uint8_t>& nodes, std::uint16_t lockstep_ticks = 1);
+  // Every decoded reply the client reads, before it is matched (or skipped): for replies nobody waits for (a
+  // stream's ERROR stream_refused and STREAM_STATUS, axisctl track).
+  std::function<void(const firmware::protocol::Reply&)> observer;
+
   // Lock-step: how many ticks next_pairs has advanced the bus clock so far.
   [[nodiscard]] std::uint64_t ticks_advanced() const noexcept { return ticks_advanced_; }
 

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "firmware/axis/axis.hpp"
+#include "track_cmd.hpp"
 #include "values.hpp"
 #include "xy.hpp"
 
@@ -380,6 +381,7 @@ int run_command(const Invocation& inv, Client& client) {
   if (name == "status") return status(inv, client);
   if (name == "stream") return stream(inv, client);
   if (name == "heartbeat") return heartbeat(inv, client);
+  if (name == "track") return track(inv, client);
   throw UsageError("unknown command " + name);
 }
 

@@ -4,6 +4,7 @@
 
 #include "firmware/axis/axis.hpp"
 #include "firmware/axis/params.hpp"
+#include "firmware/axis/setpoint_stream.hpp"
 #include "values.hpp"
 
 namespace axisctl {
@@ -115,6 +116,9 @@ std::string error_text(const protocol::Reply& r) {
   std::string text = protocol::to_string(r.error);
   if (r.error == protocol::ErrorCode::rejected) {
     text += std::string(": ") + firmware::axis::to_string(static_cast<firmware::axis::ParamError>(r.error_detail));
+  }
+  if (r.error == protocol::ErrorCode::stream_refused) {
+    text += std::string(": ") + firmware::axis::to_string(static_cast<firmware::axis::StreamPush>(r.error_detail));
   }
   if (const auto* info = protocol::find_param(r.error_param);
       info != nullptr && (r.error_command == static_cast<std::uint8_t>(protocol::Command::set_param) ||
