@@ -35,7 +35,7 @@ add_subdirectory(vcan)
 add_test(NAME axisd_stats_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/axisd_stats.sh $<TARGET_FILE:axisd>)
 set_tests_properties(axisd_stats_report PROPERTIES TIMEOUT 60)
 # The usage error's exit status, through axisd's main (1) and sim-drive's (1): the parsers are CLI11's since issue 11.
-add_test(NAME axisd_usage_exit_status COMMAND sh -c "\"$0\" --no-such-option; test $? -eq 1 && \"$0\" --help | grep -q -- --stats-json" $<TARGET_FILE:axisd>)
+add_test(NAME axisd_usage_exit_status COMMAND sh -c "\"$0\" --no-such-option; test $? -eq 1 && \"$0\" --help | grep -q -- --stats-json && \"$0\" --help | grep -q -- --stage-axis && { \"$0\" --stage-axis z 2>/dev/null; test $? -eq 1; }" $<TARGET_FILE:axisd>)
 
 # The CAN path in the MCU's order (tools/axis_image/can_loop, the emulator image's program) as a host test too.
 target_sources(axis_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/axis_image/can_loop.cpp)
@@ -92,5 +92,6 @@ add_test(NAME axis_sim_track COMMAND sh -c "\
 { \"$0\" track --path square --side 10 --corner-radius 2 --feed 3000 | grep -q 'contour error: RMS'; } && \
 { \"$0\" track --direction sideways 2>/dev/null; test $? -eq 2; } && \
 { \"$0\" track --stream-rate 300 2>/dev/null; test $? -eq 2; } && \
+{ \"$0\" track --radius 2 --can-velocity-shift 1 --json | grep -q '\"can_velocity_shift\":1,'; } && \
 \"$0\" --help | grep -q '^  track ' && \
 \"$0\" track --help | grep -q -- '--start-angle'" $<TARGET_FILE:axis-sim>)
