@@ -22,10 +22,16 @@ STATUS, MOTION, PARAM_VALUE, ERROR, HEARTBEAT, ACK, DRIVE_STATUS = 0x10, 0x11, 0
 STATES = ["disabled", "enabled", "fault", "identifying", "enabling"]
 FAULTS = ["none", "feedback_invalid", "non_finite_output", "host_timeout", "drive_reported", "drive_heartbeat_lost",
           "drive_feedback_timeout", "drive_boot_failed", "drive_bus_off", "drive_enable_timeout", "drive_state_lost",
-          "following_error", "stall", "encoder_glitch"]
+          "following_error", "stall", "encoder_glitch", "stream_timeout"]
 DRIVE_IFACE = os.environ.get("AXIS_DRIVE_IFACE", "vcan1")  # the drive's own bus (docs/cia402.md)
 ERRORS = ["none", "wrong_length", "unknown_command", "unknown_parameter", "out_of_range", "not_finite",
-          "not_enabled", "outside_soft_limits", "rejected", "read_only", "in_fault", "remote_frame", "busy"]
+          "not_enabled", "outside_soft_limits", "rejected", "read_only", "in_fault", "remote_frame", "busy",
+          "stream_refused"]
+# The setpoint stream (protocol version 4; firmware/protocol/stream_frames.hpp, docs/tracking.md "Over CAN").
+STREAM_BEGIN, STREAM_POINT, STREAM_LAST, STREAM_ABORT, STREAM_STATUS = 0x08, 0x09, 0x0A, 0x0B, 0x17
+STREAM_PUSH = ["ok", "not_started", "invalid", "overrun", "gap", "late", "after_end"]  # stream_refused's detail
+STREAM_STATES = ["idle", "armed", "running", "finished", "held"]
+FLAG_STREAM_ACTIVE, FLAG_STREAM_HELD = 0x40, 0x80
 FLAG_AT_TARGET = 0x02
 FLAG_ERRORS_SUPPRESSED = 0x20
 PARAM = {"kp": 0, "kd": 1, "fo_pos": 3, "soft_limit_max_counts": 10, "status_rate_hz": 12, "protocol_version": 31}
@@ -53,6 +59,19 @@ def move(node, target_counts, v_mps=None, a_mps2=None):
     if v_mps is not None or a_mps2 is not None:
         data += struct.pack("<HH", round((v_mps or 0) / 1e-4), round((a_mps2 or 0) / 1e-3))
     return msg(node, MOVE, data)
+
+
+def stream_begin(node, start, period_ticks=1, timeout_10ticks=0, start_on_sync=False, velocity_shift=0):
+    flags = (1 if start_on_sync else 0) | (velocity_shift << 4)
+    return msg(node, STREAM_BEGIN, struct.pack("<IHBB", start, period_ticks, timeout_10ticks, flags))
+
+
+def stream_point(node, sequence, position_counts, velocity=None, last=False):
+    """STREAM_POINT (or STREAM_LAST): DLC 6, or DLC 8 with the velocity in 2^velocity_shift counts/s."""
+    data = struct.pack("<Hi", sequence, position_counts)
+    if velocity is not None:
+        data += struct.pack("<h", velocity)
+    return msg(node, STREAM_LAST if last else STREAM_POINT, data)
 
 
 def set_param_f(node, pid, value):
@@ -83,6 +102,10 @@ def decode(m):
         return node, "param", dict(id=d[0], f=struct.unpack("<f", d[4:])[0], i=struct.unpack("<i", d[4:])[0])
     if cmd == HEARTBEAT and len(d) == 2:
         return node, "heartbeat", dict(state=d[0], counter=d[1])
+    if cmd == STREAM_STATUS and len(d) == 8:
+        state, accepted, under, gaps, late, over, invalid = struct.unpack("<BHBBBBB", d)
+        return node, "stream", dict(state=state, accepted=accepted, underruns=under, gaps=gaps, late=late,
+                                    overruns=over, invalid=invalid)
     if cmd == DRIVE_STATUS and len(d) == 8:
         code, sub, abort = struct.unpack("<HBI", d[1:])
         return node, "drive", dict(state=d[0] & 0x0F, fault=d[0] >> 4, code=code, subindex=sub, abort=abort)
