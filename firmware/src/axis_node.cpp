@@ -17,6 +17,7 @@ AxisNode::AxisNode(axis::Axis& axis, hal::CanBus& bus, std::uint8_t node_id) noe
   profile_.reset(axis_.telemetry().position_counts);
   apply_node_settings();
   state_seen_.store(static_cast<std::uint8_t>(axis_.state()), std::memory_order_relaxed);
+  axis_tick_seen_.store(axis_.telemetry().tick, std::memory_order_relaxed);
   predicted_ = axis_.state();
 }
 
@@ -99,7 +100,7 @@ std::uint16_t AxisNode::handle(const hal::CanFrame& f) noexcept {
       main_counters_.syncs++;
       // A stream begun with start_on_sync starts its offset after this SYNC: on the same tick on every node.
       if (stream_.awaiting_release()) {
-        (void)stream_.release(ticks_seen_.load(std::memory_order_acquire) + stream_sync_offset_);
+        (void)stream_.release(axis_tick_seen_.load(std::memory_order_acquire) + stream_sync_offset_);
       }
       return r.sync_ticks;
     case Request::Kind::invalid:
@@ -425,7 +426,8 @@ void AxisNode::fire_timeout() noexcept {
 // it has finished on its last setpoint, until a MOVE starts the profile (which starts from the stream's last
 // reference). An aborted stream gives none: the axis holds the last one.
 void AxisNode::stream_tick(bool enabled) noexcept {
-  const axis::StreamReference ref = stream_.step(ticks_ + 1);
+  // Numbered as the axis's ticks (MOTION's tick field): the number of the tick about to run.
+  const axis::StreamReference ref = stream_.step(axis_.telemetry().tick + 1);
   const axis::StreamState st = stream_.state();
   const bool live = st == axis::StreamState::running || st == axis::StreamState::held;
   const bool applies = ref.active && enabled && (live || (st == axis::StreamState::finished && !profile_.active()));
@@ -480,6 +482,7 @@ void AxisNode::tick() noexcept {
     send(protocol::encode_heartbeat(node_, static_cast<std::uint8_t>(axis_.state()), heartbeat_counter_++));
   }
   state_seen_.store(static_cast<std::uint8_t>(axis_.state()), std::memory_order_relaxed);
+  axis_tick_seen_.store(axis_.telemetry().tick, std::memory_order_relaxed);
   ticks_seen_.store(ticks_, std::memory_order_release);
 }
 

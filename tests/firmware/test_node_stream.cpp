@@ -76,6 +76,10 @@ std::int16_t path_velocity(int i, int shift) {
 TEST_CASE("node stream: the axis's reference is the stream's, tick for tick, and ends at rest on the last point",
           "[node][stream]") {
   Rig rig;
+  // The axis ticked before the node's first tick (axisd does, for a first feedback sample): the stream is numbered by
+  // the axis's ticks, MOTION's, not the node's.
+  rig.ax.tick();
+  rig.ax.tick();
   rig.enable();
   // The same points into a stream of our own: what the node's axis must be given.
   axis::SetpointStream<64> twin;

@@ -48,7 +48,9 @@ StreamConfig start(SetpointStream<D>& s, std::int32_t period, std::uint32_t star
 
 TEST_CASE("setpoint stream: cubic Hermite is exact on a cubic whose velocities are sent", "[stream]") {
   // p(k) over the tick k, with whole counts at every setpoint (a3 = 1/128 is exact in binary and k^3/128 whole at
-  // multiples of 8 ticks), so that only the interpolation can err: every tick's reference is p(k) rounded.
+  // multiples of 8 ticks), so that only the interpolation can err: every tick's reference is p(k) rounded. Without
+  // sent accelerations the reference acceleration is each segment's mean, (v1 - v0) / T: off the cubic's by at most
+  // half the jerk times T (the linear part it drops, the part the counts' rounding would swamp).
   struct Case {
     std::int32_t period;
     double a3;
@@ -74,12 +76,15 @@ TEST_CASE("setpoint stream: cubic Hermite is exact on a cubic whose velocities a
       const double t = (tick - 5) / static_cast<double>(kRate);
       worst_p = std::fmax(worst_p, std::fabs(r.position_counts - c.p(t)));
       worst_v = std::fmax(worst_v, std::fabs(r.velocity_cps - c.v(t)) / 2.0e6);
-      worst_a = std::fmax(worst_a, std::fabs(r.accel_cps2 - c.a(t)) / std::fabs(2.0 * c.a2));
+      const double mean = (c.v((tick - 5) / cs.period * T + T) - c.v((tick - 5) / cs.period * T)) / T;
+      CHECK(r.accel_cps2 == Approx(mean).epsilon(1e-4));
+      worst_a = std::fmax(worst_a, std::fabs(r.accel_cps2 - c.a(t)) / (3.0 * c.a3 * T));
     }
     INFO("period " << cs.period);
     CHECK(worst_p <= 0.5 + 1e-3);  // the output's own rounding to a count, nothing more
     CHECK(worst_v < 1e-5);         // relative to the path's 2e6 counts/s
-    CHECK(worst_a < 1e-3);
+    CHECK(worst_a <= 1.0 + 1e-3);  // half the jerk times T, and no more
+    CHECK(worst_a >= 0.9);         // the bound is reached: the mean, not the cubic's own
     CHECK(s.counters().underruns == 0);
   }
 }
@@ -359,4 +364,30 @@ TEST_CASE("setpoint stream: abort then begin before the next tick: the new strea
   CHECK(r.position_counts == 50);
   CHECK(s.step(3).position_counts == 50);
   CHECK(s.counters().underruns == 0);
+}
+
+TEST_CASE("setpoint stream: velocities without accelerations give each segment the mean acceleration of its two",
+          "[stream]") {
+  // The cubic's own second derivative takes the counts' rounding times 6/T^2; the velocities' difference does not.
+  SetpointStream<16> s;
+  StreamConfig c;
+  c.start_tick = 1;
+  c.period_ticks = 4;
+  REQUIRE(s.begin(c) == StreamPush::ok);
+  const float v[] = {1000.0F, 3000.0F, 2000.0F};
+  for (int i = 0; i < 3; ++i) {
+    StreamSetpoint p;
+    p.sequence = static_cast<std::uint16_t>(i);
+    p.position_counts = 7 * i;  // rounded positions that do not match the velocities: the cubic's a would swing
+    p.has_velocity = true;
+    p.velocity_cps = v[i];
+    p.last = i == 2;
+    REQUIRE(s.push(p) == StreamPush::ok);
+  }
+  for (std::uint32_t tick = 1; tick <= 8; ++tick) {
+    const StreamReference r = s.step(tick);
+    REQUIRE(r.active);
+    const float expected = tick <= 4 ? (3000.0F - 1000.0F) / 0.004F : (2000.0F - 3000.0F) / 0.004F;
+    CHECK(r.accel_cps2 == Approx(expected).epsilon(1e-5));
+  }
 }

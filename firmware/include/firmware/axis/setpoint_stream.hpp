@@ -164,8 +164,12 @@ class SetpointStream {
       bump(overruns_);
       return StreamPush::overrun;
     }
-    Point x{s.position_counts, s.has_velocity ? s.velocity_cps * period_s() : 0.0F, s.has_velocity || s.last,
-            s.has_acceleration, s.accel_cps2};
+    Point x{s.position_counts,
+            s.has_velocity ? s.velocity_cps * period_s() : 0.0F,
+            s.has_velocity || s.last,
+            s.has_acceleration,
+            s.accel_cps2,
+            s.has_velocity};
     if (pending_ == 0) {
       x.tangent_known = true;  // the first setpoint: its velocity, or 0 (at rest)
       a_ = x;
@@ -331,6 +335,7 @@ class SetpointStream {
     bool tangent_known = false;
     bool has_accel = false;
     float accel_cps2 = 0.0F;
+    bool sent_velocity = false;
   };
   // A start marker or one cubic Hermite segment, p(s) = p0 + c1 s + c2 s^2 + c3 s^3 (counts) for s in [0, 1).
   struct Item {
@@ -371,6 +376,14 @@ class SetpointStream {
     it.linear_accel = a.has_accel && b.has_accel;
     it.a0 = a.accel_cps2;
     it.a1 = b.accel_cps2;
+    if (!it.linear_accel && a.sent_velocity && b.sent_velocity) {
+      // Velocities but no accelerations (STREAM_POINT carries none): the segment's mean acceleration from the two
+      // velocities. The cubic's own second derivative, 2 (3 d - 2 t0 - t1) / T^2, takes the counts' rounding of d
+      // times 6 / T^2: at a 1 ms period +-3 counts/ms^2, several m/s^2 at 1 um, against the sent velocities' 2^k
+      // counts/s / T. Measured on the circle over CAN: docs/tracking.md "Over CAN".
+      it.linear_accel = true;
+      it.a0 = it.a1 = (b.tangent - a.tangent) * it.to_cps * it.to_cps;
+    }
     it.last = last;
     put(it);  // room checked by push()
   }

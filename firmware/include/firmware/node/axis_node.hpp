@@ -144,6 +144,7 @@ class AxisNode {
   std::atomic<std::uint32_t> commands_done_{0};      // tick: queued commands carried out (compared with posted_)
   std::atomic<std::uint8_t> state_seen_{0};          // tick: the axis state at the end of the last tick
   std::atomic<std::uint32_t> ticks_seen_{0};         // tick: ticks run
+  std::atomic<std::uint32_t> axis_tick_seen_{0};     // tick: the axis's tick count (MOTION's), for the stream
   std::atomic<std::uint8_t> last_error_{0};          // main loop: the last ERROR's code, for STATUS
   std::atomic<std::uint32_t> errors_suppressed_{0};  // main loop
   std::atomic<bool> conflict_seen_{false};           // main loop
