@@ -151,7 +151,7 @@ TrackResult run_with(const TrackConfig& tc) {
       AxisSeries& s = rig == &rx ? res.x : res.y;
       const std::uint32_t tick = rig->axis->telemetry().tick + 1;  // the number of the tick about to run
       const firmware::axis::StreamReference r = rig->stream.step(tick);
-      if (r.timed_out) rig->axis->raise_fault(firmware::axis::Fault::host_timeout);
+      if (r.timed_out) rig->axis->raise_fault(firmware::axis::Fault::stream_timeout);
       if (r.active) {
         if (rig->first_active == 0) rig->first_active = tick;
         rig->axis->set_reference(r.position_counts, r.velocity_cps, r.accel_cps2);

@@ -21,7 +21,7 @@
 //              refused, counted
 //   underrun   the tick needs a segment that is not there: the reference holds the last position it gave, velocity
 //              and acceleration 0 (counted), and after timeout_ticks of holding step() reports timed_out once (the
-//              runner raises the setpoint timeout fault, Fault::host_timeout); a new begin() ends the hold
+//              runner raises the stream timeout fault, Fault::stream_timeout); a new begin() ends the hold
 //   invalid    a velocity or acceleration not finite or out of range, a step of more than 2^23 counts from the last
 //              setpoint, or a velocity of more than 2^23 counts per period: refused, counted (send it corrected)
 // A setpoint flagged `last` ends the stream at rest on it, without an underrun; so does a begin() queued behind a
