@@ -80,7 +80,8 @@ bool fits_number_type(const AxisParams& p) noexcept {
     float largest_force = p.torque_limit;
     for (float f : {c.conventional_f_pos, c.conventional_f_neg, c.fo_pos, c.fo_neg, c.fu_pos, c.fu_neg, p.u_zero_band,
                     c.breakaway_margin_N, c.breakaway_backoff_N, c.breakaway_ceiling_ratio * c.fo_pos,
-                    c.breakaway_ceiling_ratio * c.fo_neg}) {
+                    c.breakaway_ceiling_ratio * c.fo_neg, c.conventional_f_pos + p.feedforward.sliding_bracket_N,
+                    c.conventional_f_neg + p.feedforward.sliding_bracket_N}) {
       if (f > largest_force) largest_force = f;
     }
     const auto& t = p.friction_table;
@@ -127,6 +128,17 @@ ParamError BasicAxis<N>::prepare(const AxisParams& requested, Prepared& out) con
   out.law.ka_ff_per_cpt2 =
       N::gain(p.feedforward.inertia_kg * p.metres_per_count * p.control_rate_hz * p.control_rate_hz);
   out.law.ff_sign_source = p.feedforward.sign_source;
+  {
+    const auto& f = p.feedforward;
+    const auto& k = p.compensator;
+    const auto below = [](float fhat, float m) { return fhat > m ? fhat - m : 0.0F; };
+    out.law.slide_on = f.enabled && f.sliding_bracket_N > 0.0F;
+    out.law.slide_speed_cpw = N::value(f.sliding_speed_mps / out.cpw_to_mps);
+    out.law.slide_fo_pos = N::value(k.conventional_f_pos + f.sliding_bracket_N);
+    out.law.slide_fu_pos = N::value(below(k.conventional_f_pos, f.sliding_bracket_N));
+    out.law.slide_fo_neg = N::value(k.conventional_f_neg + f.sliding_bracket_N);
+    out.law.slide_fu_neg = N::value(below(k.conventional_f_neg, f.sliding_bracket_N));
+  }
   out.cps_to_cpw = window / p.control_rate_hz;
   out.cps2_to_cpt2 = 1.0F / (p.control_rate_hz * p.control_rate_hz);
   out.compensator.configure(p.compensator, p.control_rate_hz, 1.0F / out.cpw_to_mps, p.stability.delay_ticks,

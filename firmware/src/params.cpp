@@ -12,7 +12,10 @@ namespace {
 using detail::in_range;
 
 ParamError validate_feedforward(const FeedForwardParams& f) noexcept {
-  if (!in_range(f.viscous_Nspm, 0.0F, 1e6F) || !in_range(f.inertia_kg, 0.0F, 1e6F)) return ParamError::feedforward;
+  if (!in_range(f.viscous_Nspm, 0.0F, 1e6F) || !in_range(f.inertia_kg, 0.0F, 1e6F) ||
+      !in_range(f.sliding_bracket_N, 0.0F, 1e6F) || !in_range(f.sliding_speed_mps, 0.0F, 100.0F)) {
+    return ParamError::feedforward;
+  }
   switch (f.sign_source) {
     case FfSignSource::pd:
     case FfSignSource::sum:

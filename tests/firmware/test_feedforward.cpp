@@ -142,3 +142,44 @@ TEST_CASE("feed-forward: its parameters are validated", "[feedforward]") {
   p.feedforward.inertia_kg = 2e5F;
   CHECK(a.configure(p) == axis::ParamError::fixed_range);
 }
+
+TEST_CASE("feed-forward: the sliding bracket runs Table 1 with f_hat +- m only while the reference is fast",
+          "[feedforward]") {
+  for (int fixed = 0; fixed < 2; ++fixed) {
+    const auto run = [&](auto tag, int e, float v, int v_sign, float v_ref) {
+      using N = decltype(tag);
+      auto c = law<N>(axis::FfSignSource::pd);
+      c.slide_on = true;
+      c.slide_speed_cpw = N::value(5.0F);  // 5 counts per tick = 5 mm/s at 1 um, 1 kHz
+      c.slide_fo_pos = N::value(10.5F);
+      c.slide_fu_pos = N::value(9.5F);
+      c.slide_fo_neg = N::value(8.5F);
+      c.slide_fu_neg = N::value(7.5F);
+      auto p = proposed<N>();
+      return N::to_float(axis::control_law_ff<N, false>(c, p, e, N::value(v), v_sign, {N::value(v_ref), {}}).u_f);
+    };
+    const auto u_f = [&](int e, float v, int v_sign, float v_ref) {
+      return fixed != 0 ? run(FixedNumeric{}, e, v, v_sign, v_ref) : run(FloatNumeric{}, e, v, v_sign, v_ref);
+    };
+    INFO((fixed != 0 ? "fixed" : "float"));
+    // Fast, moving its way: u > 0 with v > 0 over-compensates at f_hat + m, u < 0 under at f_hat - m (Eq. 4 rows 1, 2).
+    CHECK(u_f(100, 6.0F, 1, 6.0F) == Approx(10.5F).margin(1e-4));
+    CHECK(u_f(-100, 6.0F, 1, 6.0F) == Approx(9.5F).margin(1e-4));
+    CHECK(u_f(-100, -6.0F, -1, -6.0F) == Approx(-8.5F).margin(1e-4));  // rows 4, 5 with the -x bracket
+    CHECK(u_f(100, -6.0F, -1, -6.0F) == Approx(-7.5F).margin(1e-4));
+    // Slow reference, at rest, or moving against the reference: the configured bracket (19.5 / 5 N).
+    CHECK(u_f(100, 6.0F, 1, 4.0F) == Approx(19.5F).margin(1e-4));
+    CHECK(u_f(-100, 6.0F, 1, 4.0F) == Approx(5.0F).margin(1e-4));
+    CHECK(u_f(100, 0.0F, 0, 6.0F) == Approx(19.5F).margin(1e-4));
+    CHECK(u_f(100, -6.0F, -1, 6.0F) == Approx(-5.0F).margin(1e-4));
+  }
+  axis::AxisParams p;
+  p.feedforward.enabled = true;
+  p.feedforward.sliding_bracket_N = -0.1F;
+  CHECK(axis::validate(p) == axis::ParamError::feedforward);
+  p.feedforward.sliding_bracket_N = 0.5F;
+  p.feedforward.sliding_speed_mps = 101.0F;
+  CHECK(axis::validate(p) == axis::ParamError::feedforward);
+  p.feedforward.sliding_speed_mps = 0.002F;
+  CHECK(axis::validate(p) == axis::ParamError::ok);
+}

@@ -48,6 +48,9 @@ void print_help() {
       "                          (--motor-share, --resonance-hz, --damping-ratio; 8/10)\n"
       "  --mass-scaled-gains 0|1 1: --kp and --kd are for --J (2 kg) and scale with each axis's mass [default 1]\n"
       "  --feedforward 0|1       1: Kd on v_ref - v and u_ff = B v_ref + J a_ref per axis [default 1]\n"
+      "  --sliding-bracket N     while |v_ref| > --sliding-speed the law's bracket is f_hat +- N (X's; Y's scaled\n"
+      "                          with its friction) instead of f_o, f_u [default 0: off]\n"
+      "  --sliding-speed MM_PER_S  the reference speed above which the sliding bracket holds [default 0]\n"
       "  --ff-sign WORD          pd | sum | ff: the signal whose sign picks Table 1's column [default pd]\n"
       "  --stream-rate HZ        setpoints per second, dividing the control rate [default 1000]\n"
       "  --lead-periods N        how many setpoint periods ahead the host sends [default 3, >= 2]\n"
@@ -105,6 +108,8 @@ tools_common::Json track_report_json(const TrackConfig& tc, const TrackResult& r
   j["measure"] = tc.measure_motor ? "motor" : "tool";
   j["fs_equals_fc"] = tc.fs_equals_fc;
   j["feedforward"] = tc.feedforward;
+  j["sliding_bracket_N"] = tc.sliding_bracket_N;
+  j["sliding_speed_mps"] = tc.sliding_speed_mps;
   j["ff_sign"] = tc.ff_sign;
   j["feed_mm_per_min"] = json_number(tc.path.feed_mps * 60000.0, 9);
   if (tc.path.kind == "circle") {
@@ -203,16 +208,28 @@ int track_main(int argc, char** argv) {
   };
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    static const char* const kOwn[] = {"--path",          "--radius",
-                                       "--feed",          "--direction",
-                                       "--start-angle",   "--side",
-                                       "--corner-radius", "--path-csv",
-                                       "--feedforward",   "--ff-sign",
-                                       "--stream-rate",   "--lead-periods",
-                                       "--start-tick",    "--send-velocity",
-                                       "--csv",           "--plot",
-                                       "--measure",       "--mass-scaled-gains",
-                                       "--fs-equals-fc",  "--can-velocity-shift"};
+    static const char* const kOwn[] = {"--path",
+                                       "--radius",
+                                       "--feed",
+                                       "--direction",
+                                       "--start-angle",
+                                       "--side",
+                                       "--corner-radius",
+                                       "--path-csv",
+                                       "--feedforward",
+                                       "--ff-sign",
+                                       "--stream-rate",
+                                       "--lead-periods",
+                                       "--start-tick",
+                                       "--send-velocity",
+                                       "--csv",
+                                       "--plot",
+                                       "--measure",
+                                       "--mass-scaled-gains",
+                                       "--fs-equals-fc",
+                                       "--can-velocity-shift",
+                                       "--sliding-bracket",
+                                       "--sliding-speed"};
     bool own = false;
     for (const char* k : kOwn) own = own || a == k;
     if (!own) {
@@ -260,6 +277,12 @@ int track_main(int argc, char** argv) {
                    : a == "--mass-scaled-gains" ? tc.mass_scaled_gains
                                                 : tc.fs_equals_fc;
       flag = x != 0.0;
+    } else if (a == "--sliding-bracket") {
+      if (x < 0.0) return fail("--sliding-bracket must be >= 0");
+      tc.sliding_bracket_N = x;
+    } else if (a == "--sliding-speed") {
+      if (x < 0.0) return fail("--sliding-speed must be >= 0");
+      tc.sliding_speed_mps = x * 1e-3;
     } else if (a == "--stream-rate") {
       tc.stream_rate_hz = x;
     } else if (a == "--lead-periods") {

@@ -69,6 +69,8 @@ StageAxisSetup make_setup(const TrackConfig& tc, const sim_hal::AxisPlantSetup& 
   a.feedforward.viscous_Nspm = static_cast<float>(s.plant.B_Nspm / s.plant.Kt);
   a.feedforward.inertia_kg = static_cast<float>(s.plant.J_kg / s.plant.Kt);
   a.feedforward.sign_source = ff_sign(tc.ff_sign);
+  a.feedforward.sliding_bracket_N = static_cast<float>(tc.sliding_bracket_N * friction_scale);
+  a.feedforward.sliding_speed_mps = static_cast<float>(tc.sliding_speed_mps);
   return out;
 }
 

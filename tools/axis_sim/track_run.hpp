@@ -34,6 +34,10 @@ struct TrackConfig {
   // -1: setpoints as floats (velocity and acceleration). >= 0: as STREAM_POINT carries them over CAN (axisctl
   // track): position and a velocity rounded to an i16 in 2^velocity_shift counts/s, no acceleration.
   int can_velocity_shift = -1;
+  // The sliding bracket (firmware/axis/feedforward.hpp): f_hat +- this (X's; Y's scaled with its friction) while the
+  // reference is faster than sliding_speed_mps. 0: off.
+  double sliding_bracket_N = 0.0;
+  double sliding_speed_mps = 0.0;
 };
 
 // One axis of the XY stage as `axis-sim track` runs it: its plant (sim_hal::xy_stage_plants), the simulated drive's

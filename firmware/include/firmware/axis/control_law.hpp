@@ -26,6 +26,10 @@ struct LawConfig {
   typename N::Gain kv_ff_per_cpw{};   // viscous_Nspm * metres_per_count * control_rate / window_ticks
   typename N::Gain ka_ff_per_cpt2{};  // inertia_kg * metres_per_count * control_rate^2
   FfSignSource ff_sign_source = FfSignSource::pd;
+  // The sliding bracket (feedforward.hpp): on when slide_on; forces per direction, speed in counts per window.
+  bool slide_on = false;
+  typename N::Value slide_speed_cpw{};
+  typename N::Value slide_fo_pos{}, slide_fu_pos{}, slide_fo_neg{}, slide_fu_neg{};
 };
 
 template <typename V>

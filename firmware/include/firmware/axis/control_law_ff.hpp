@@ -33,6 +33,15 @@ constexpr LawOutput<typename N::Value> control_law_ff(const LawConfig<N>& c, con
   } else {
     o.u_f = compensator(in);
   }
+  // The sliding bracket: the compensator still runs (its state follows the axis), Table 1 takes the narrow bracket
+  // about f_hat while the reference is fast and the axis moves its way (Eq. 4's rows 1, 2, 4, 5).
+  if (c.slide_on && v_sign != 0) [[unlikely]] {
+    if (v_sign > 0 && ref.velocity_cpw > c.slide_speed_cpw) {
+      o.u_f = o.u_sign > 0 ? c.slide_fo_pos : c.slide_fu_pos;
+    } else if (v_sign < 0 && ref.velocity_cpw < -c.slide_speed_cpw) {
+      o.u_f = o.u_sign < 0 ? -c.slide_fo_neg : -c.slide_fu_neg;
+    }
+  }
   o.u_c = control::add_clamped(u_total, o.u_f, c.neg_torque_limit, c.torque_limit);
   o.saturated = !(o.u_c == u_total + o.u_f);
   return o;

@@ -22,6 +22,13 @@ struct FeedForwardParams {
   float viscous_Nspm = 0.0F;  // N per m/s of reference velocity (the plant's B / Kt); [0, 1e6]
   float inertia_kg = 0.0F;    // N per m/s^2 of reference acceleration (the plant's J / Kt); [0, 1e6]
   FfSignSource sign_source = FfSignSource::pd;
+  // The sliding bracket (docs/tracking.md "The sliding bracket"): while the reference moves faster than
+  // sliding_speed_mps and the axis moves its way, Table 1 runs with f_o = f_hat + sliding_bracket_N and
+  // f_u = f_hat - sliding_bracket_N (f_hat: the conventional estimate, CompensatorParams::conventional_f_*) instead
+  // of the configured f_o, f_u: Eqs. (5)/(6) for the friction at those speeds, F(v) in [f_c, f_c + (f_s - f_c)
+  // exp(-(v/v_s)^2)], hold when the bracket covers it. 0: off (the default).
+  float sliding_bracket_N = 0.0F;  // [0, 1e6]
+  float sliding_speed_mps = 0.0F;  // [0, 100]
 };
 
 // The reference of one tick in the loop's units, as the law takes it (BasicAxis::set_reference converts).
