@@ -63,6 +63,15 @@ add_test(NAME sim_drive_plant_options COMMAND sh -c "\
 { \"$0\" --plant two-mass --encoder-side nope 2>&1 | grep -q 'encoder-side must be motor or load'; } && \
 { \"$0\" --plant two-mass --encoder-side nope 2>/dev/null; test $? -eq 1; }" $<TARGET_FILE:sim-drive>)
 
+# sim-drive --stage-axis x|y (tools/hil --track): listed in --help, x or y only, not with plant parameters (exit 1
+# with the message, before any CAN interface is opened).
+add_test(NAME sim_drive_stage_axis_options COMMAND sh -c "\
+\"$0\" --help | grep -q -- '--stage-axis' && \
+{ \"$0\" --stage-axis z 2>&1 | grep -q 'stage-axis must be x or y'; } && \
+{ \"$0\" --stage-axis z 2>/dev/null; test $? -eq 1; } && \
+{ \"$0\" --stage-axis x --J 3 2>&1 | grep -q 'not with the plant parameters'; } && \
+{ \"$0\" --stage-axis y --fc 3 2>/dev/null; test $? -eq 1; }" $<TARGET_FILE:sim-drive>)
+
 # axis-sim drift-run (9/10, docs/compensation.md "Following a drifting plant"): with f_c drifting from 6 N down to
 # 4.2 N, below the configured f_u = 5 N, the on-line Coulomb bound keeps Eq. (6) at the end of every move and every
 # move within one count over CAN (60 s: 120 moves); the fixed f_u breaks Eq. (6) for part of the run; a bad

@@ -331,7 +331,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<hal::socketcan::SocketCanBus> drive_bus;
   std::optional<hal::cia402::Cia402Drive> master;
   hal::Drive* drive = nullptr;
-  if (stage) {
+  if (stage && o.drive == "sim") {
     sim_hal::SimDriveParams dp = stage->drive;
     dp.delay_ticks = o.drive_delay_ticks;  // both 0 unless asked
     dp.rated_torque_milli = static_cast<std::uint32_t>(o.drive_rated_torque_mN);

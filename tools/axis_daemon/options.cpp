@@ -121,10 +121,11 @@ void build(CLI::App& app, Options& o) {
          integer(o.drive_rated_torque_mN, 0, 1000000000),
          "--drive-rated-torque-mN must be an integer >= 0 (mN; 0: exact commands)");
   valued("--stage-axis", "AXIS",
-         "sim: x | y, run that axis of the XY stage (sim_hal/xy_stage.hpp) with exactly the plant and parameters "
-         "`axis-sim track` gives it (gains scaled with the axis's mass, the compensator's forces with its friction, "
-         "the feed-forward from its J and B; --compensator as given), instead of the paper's plant with the shipped "
-         "parameters; for axisctl track's comparison with axis-sim track (docs/tracking.md \"Over CAN\")",
+         "x | y, run that axis of the XY stage (sim_hal/xy_stage.hpp) with exactly the parameters `axis-sim track` "
+         "gives it (gains scaled with the axis's mass, the compensator's forces with its friction, the feed-forward "
+         "from its J and B; --compensator as given), instead of the shipped parameters; sim: with that axis's plant "
+         "too; cia402: the drive is `sim-drive --stage-axis` of the same axis (tools/hil --track); for axisctl "
+         "track's comparison with axis-sim track (docs/tracking.md \"Over CAN\")",
          one_of(o.stage_axis, {"x", "y"}), "--stage-axis must be x or y");
   valued("--drive-iface", "IFACE",
          "cia402: the drive's CAN interface; must differ from --iface (the setpoint protocol's ids overlap "
@@ -208,8 +209,8 @@ bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
         "overlap CANopen's; docs/cia402.md)";
     return false;
   }
-  if (!o.stage_axis.empty() && (o.drive != "sim" || o.initial_position_m != 0.0)) {
-    error = "--stage-axis is the simulated drive's plant (--drive sim), starting at 0 (no --initial-position)";
+  if (!o.stage_axis.empty() && o.initial_position_m != 0.0) {
+    error = "--stage-axis starts the stage's axis at 0 (no --initial-position)";
     return false;
   }
   if (o.drive_consumer_ms <= o.drive_heartbeat_ms) {

@@ -63,6 +63,7 @@ std::vector<MoveRecord> run(const SimConfig& cfg, double move_period_s) {
   dp.metres_per_count = cfg.encoder_resolution_m;
   dp.torque_limit = cfg.torque_limit;
   dp.delay_ticks = cfg.drive_delay_ticks;
+  dp.rated_torque_milli = static_cast<std::uint32_t>(cfg.drive_rated_torque_mN);
   sim_hal::SimAxis sim(cfg.plant, plant_model(cfg), dp);
   firmware::axis::BasicAxis<Numeric> axis(sim.drive());
   std::vector<MoveRecord> out;

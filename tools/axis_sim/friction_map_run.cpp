@@ -16,6 +16,7 @@ FrictionMapRun run_friction_map(const SimConfig& cfg, const firmware::axis::Fric
   dp.metres_per_count = cfg.encoder_resolution_m;
   dp.torque_limit = cfg.torque_limit;
   dp.delay_ticks = cfg.drive_delay_ticks;
+  dp.rated_torque_milli = static_cast<std::uint32_t>(cfg.drive_rated_torque_mN);
   sim_hal::SimAxis sim(cfg.plant, plant_model(cfg), dp);
   firmware::axis::Axis axis(sim.drive());
   if (axis.configure(to_axis_params(cfg)) != firmware::axis::ParamError::ok) {

@@ -36,6 +36,7 @@ IdentifyRun run_identification(const SimConfig& cfg, const IdentificationConfig&
   dp.torque_limit = cfg.torque_limit;
   dp.report_velocity = ideal;
   dp.delay_ticks = cfg.drive_delay_ticks;
+  dp.rated_torque_milli = static_cast<std::uint32_t>(cfg.drive_rated_torque_mN);
   // The plant of --plant and the disturbances (the default is the rigid Plant, exactly as before).
   sim_hal::SimAxis sim(cfg.plant, plant_model(cfg), dp);
   sim_hal::SimDrive& drive = sim.drive();

@@ -154,6 +154,10 @@ const std::vector<Param>& table() {
               "simulated drive's transport delay d, 0..8: the command of tick k acts from tick k+d (0 in process, "
               "1 a CiA 402 drive in cyclic synchronous torque mode over CAN); the certificate assumes at least d",
               &SimConfig::drive_delay_ticks),
+      integer("drive-rated-torque-mN", "mN",
+              "simulated drive's torque unit: > 0 rounds each command to per mille of this rated torque, as a CiA "
+              "402 drive over CAN does (sim-drive's default 10000: 0.01 N); 0: exact",
+              &SimConfig::drive_rated_torque_mN),
       // Controller.
       num("control-rate", "Hz", "rate of the firmware tick", {&SimConfig::control_rate_hz}),
       integer("stability-check", "0|1", "1: the firmware refuses gains its stability certificate fails",

@@ -27,6 +27,7 @@ Metrics run_with(const SimConfig& cfg, Series* series) {
   dp.torque_limit = cfg.torque_limit;
   dp.report_velocity = ideal;
   dp.delay_ticks = cfg.drive_delay_ticks;
+  dp.rated_torque_milli = static_cast<std::uint32_t>(cfg.drive_rated_torque_mN);
   // The default (rigid, no disturbance) runs today's Plant, bit for bit; the others sim_hal's state-space plants.
   sim_hal::SimAxis sim(pp, plant_model(cfg), dp);
   sim_hal::SimDrive& drive = sim.drive();

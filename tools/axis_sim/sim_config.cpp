@@ -63,6 +63,7 @@ std::string check(const SimConfig& c) {
   if (c.numeric != "float" && c.numeric != "fixed") return "numeric must be float or fixed";
   if (!finite_in(c.encoder_resolution_m, 1e-9, 1e-3)) return "encoder-resolution must be in [1e-9, 1e-3] m";
   if (!finite_in(c.torque_limit, 1e-6, 1e6)) return "torque-limit must be in (0, 1e6] N";
+  if (c.drive_rated_torque_mN < 0) return "drive-rated-torque-mN must be >= 0 (mN; 0: exact commands)";
   if (c.drive_delay_ticks < 0 || c.drive_delay_ticks > sim_hal::SimDriveParams::kMaxDelayTicks) {
     return "drive-delay-ticks must be in [0, " + std::to_string(sim_hal::SimDriveParams::kMaxDelayTicks) + "] ticks";
   }

@@ -34,6 +34,9 @@ struct SimConfig {
   // The drive's transport delay d in ticks (sim_hal::SimDriveParams::delay_ticks): the command of tick k acts over
   // [t_{k+d}, t_{k+d+1}). 0 in process; 1 models a CiA 402 drive in cyclic synchronous torque mode over CAN.
   int drive_delay_ticks = 0;
+  // The drive's torque unit (sim_hal::SimDriveParams::rated_torque_milli): > 0 rounds each command to per mille of
+  // this rated torque in mN, as the CiA 402 master and drive do over CAN (sim-drive's 10000: 0.01 N); 0: exact.
+  int drive_rated_torque_mN = 0;
   // Controller.
   double control_rate_hz = 1000.0;
   std::string numeric = "float";

@@ -63,6 +63,7 @@ StageAxisSetup make_setup(const TrackConfig& tc, const sim_hal::AxisPlantSetup& 
   out.drive.metres_per_count = c.encoder_resolution_m;
   out.drive.torque_limit = c.torque_limit;
   out.drive.delay_ticks = c.drive_delay_ticks;
+  out.drive.rated_torque_milli = static_cast<std::uint32_t>(c.drive_rated_torque_mN);
   firmware::axis::AxisParams& a = out.axis;
   a = to_axis_params(c);
   a.feedforward.enabled = tc.feedforward;

@@ -2,7 +2,15 @@
 Y servo drives, CiA 402 in cyclic synchronous torque mode, each on its own bus) and two axisd (the X and Y axis
 controllers, nodes 1 and 2 on vcan0, each the CANopen master of its drive) run a move sequence sent through the
 setpoint protocol: a square and point-to-point moves. Logs every tick of both axes, prints the metrics per move,
-measures the drive buses' load and writes the plots (tools/plot/hil_plot.py)."""
+measures the drive buses' load and writes the plots (tools/plot/hil_plot.py).
+
+With --track: the circle instead (issue 14; docs/tracking.md "Over CAN"): the drives and the axes are the XY
+stage's (sim-drive --stage-axis, axisd --stage-axis), `axisctl --lockstep track` streams the circle to both nodes,
+and the same circle runs in process with the CiA 402 path modelled (`axis-sim track --can-velocity-shift K
+--drive-delay-ticks 1 --drive-rated-torque-mN 10000`: one tick of transport delay, docs/cia402.md, and the torque
+in per mille of the drive's 10 N rated torque) to compare with per tick (also printed: without the rounding and
+without either). Writes hil_track.csv, hil_track.json (axisctl's report, the comparison) and hil_track.png
+(tools/plot/track_plot.py)."""
 import argparse
 import csv
 import json
@@ -98,8 +106,18 @@ def main():
     ap.add_argument("--compensator", default="proposed-sampled", help="axisd --compensator [proposed-sampled]")
     ap.add_argument("--settle-ms", type=int, default=400, help="ticks to wait after the profiles end [400]")
     ap.add_argument("--no-plot", action="store_true", help="write the CSV and JSON only")
+    ap.add_argument("--track", action="store_true",
+                    help="instead of the square and the moves: the circle through axisctl --lockstep track on the XY "
+                         "stage's axes, compared per tick with axis-sim track --drive-delay-ticks 1 "
+                         "--drive-rated-torque-mN 10000")
+    ap.add_argument("--radius-mm", type=float, default=2.0, help="--track: the circle's radius, mm [2]")
+    ap.add_argument("--feed", type=float, default=2000.0, help="--track: the feed, mm/min [2000]")
+    ap.add_argument("--max-difference", type=float, default=1.0,
+                    help="--track: fail when the per-tick difference to axis-sim track exceeds this, counts [1]")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
+    if args.track:
+        return track(args)
 
     drives, axisds = [], []
     log = []
@@ -189,6 +207,134 @@ def main():
         subprocess.run([sys.executable, os.path.join(ROOT, "tools", "plot", "hil_plot.py"), args.out], check=False)
     print(f"hil: {len(results)} axis moves, {len(bad)} not within one count of their target; output in {args.out}")
     return 1 if bad else 0
+
+
+TRACK_START = 10  # axisctl track --start-after = axis-sim track --start-tick
+RATED_TORQUE_MN = 10000  # sim-drive's 0x6076: the master sends per mille of it, 0.01 N
+
+
+def run(cmd):
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    if r.returncode != 0:
+        fail(f"{' '.join(cmd)} exited with {r.returncode}:\n{r.stdout[-3000:]}{r.stderr[-3000:]}")
+    return r
+
+
+def compare(can_rows, origin, sim_file, count_m, shift=0):
+    """The largest per-tick difference (counts) of axisctl's positions from axis-sim track's: axisctl's sample of
+    relative tick j (t_s = (j - START) ms) against axis-sim's row j - 1 + shift (row i is recorded before tick i +
+    1). Returns ({axis: (difference, tick)}, ticks compared, [per-tick rows])."""
+    sim = list(csv.DictReader(open(sim_file)))
+    worst = {"x": (0.0, 0), "y": (0.0, 0)}
+    n, series = 0, []
+    for r in can_rows:
+        j = round(float(r["t_s"]) * 1000) + TRACK_START
+        i = j - 1 + shift
+        if i < 0 or i >= len(sim):
+            continue
+        n += 1
+        d = {}
+        for a in "xy":
+            d[a] = (int(r[f"{a}_counts"]) - origin[a]) - float(sim[i][f"{a}_m"]) / count_m
+            if abs(d[a]) > abs(worst[a][0]):
+                worst[a] = (d[a], j)
+        series.append((j, i, d))
+    return worst, n, series
+
+
+def track(args):
+    """The circle over CAN in lock-step on the XY stage in the loop, against axis-sim track in process."""
+    path = ["--radius", f"{args.radius_mm:g}", "--feed", f"{args.feed:g}"]
+    drives, axisds = [], []
+    can_csv = os.path.join(args.out, "hil_track_can.csv")
+    try:
+        for name, (node, iface) in AXES.items():
+            drives.append(SimDrive(node=1, lockstep=True, iface=iface, extra=("--stage-axis", name.lower())))
+        for name, (node, iface) in AXES.items():
+            axisds.append(Axisd(node=node, lockstep=True, iface="vcan0", extra=(
+                "--drive", "cia402", "--drive-iface", iface, "--drive-node", "1", "--compensator", args.compensator,
+                "--stage-axis", name.lower())))
+        with bus() as b:
+            for a in axisds:
+                a.wait_ready(b)
+        t0 = time.monotonic()
+        r = run([os.path.join(BIN, "axisctl"), "--iface", "vcan0", "--lockstep", "--timeout", "10", "track", *path,
+                 "--start-after", str(TRACK_START), "--csv", can_csv, "--json"])
+        can_s = time.monotonic() - t0
+        rep = json.loads(r.stdout)
+    finally:
+        for a in axisds:
+            a.stop()
+        for d in drives:
+            d.stop()
+    shift, count = rep["velocity_shift"], rep["count_m"]
+    origin = rep["origin_counts"]
+    rows = list(csv.DictReader(open(can_csv)))
+    axis_sim = os.path.join(BIN, "axis-sim")
+    sims = {}
+    variants = (("model", ["--drive-delay-ticks", "1", "--drive-rated-torque-mN", str(RATED_TORQUE_MN)]),
+                ("delay1", ["--drive-delay-ticks", "1"]), ("delay0", []))
+    for key, extra in variants:
+        f = os.path.join(args.out, f"hil_track_sim_{key}.csv")
+        out = run([axis_sim, "track", *path, "--compensator", args.compensator, "--can-velocity-shift", str(shift),
+                   "--start-tick", str(TRACK_START), "--csv", f, "--json", *extra])
+        sims[key] = (f, json.loads(out.stdout))
+    cmp = {}
+    extra_of = dict(variants)
+    for key, (f, srep) in sims.items():
+        worst, n, _ = compare(rows, origin, f, count)
+        cmp[key] = dict(max_difference_counts={a: round(worst[a][0], 3) for a in "xy"},
+                        at_tick={a: worst[a][1] for a in "xy"}, ticks_compared=n, options=" ".join(extra_of[key]),
+                        circularity_counts=srep["circularity_m"] / count, max_glitch_counts=srep["max_glitch_m"] / count)
+    # The plot's CSV: axisctl's samples with the reference of the in-process run (the same setpoints).
+    sim_rows = list(csv.DictReader(open(sims["model"][0])))
+    plot_csv = os.path.join(args.out, "hil_track.csv")
+    with open(plot_csv, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["t_s", "x_ref_m", "x_m", "y_ref_m", "y_m", "ux", "ufx", "ucx", "uy", "ufy", "ucy", "tick_x",
+                    "tick_y"])
+        for r in rows:
+            i = round(float(r["t_s"]) * 1000) + TRACK_START - 1
+            if not 0 <= i < len(sim_rows):
+                continue
+            s = sim_rows[i]
+            w.writerow([r["t_s"], s["x_ref_m"], (int(r["x_counts"]) - origin["x"]) * count, s["y_ref_m"],
+                        (int(r["y_counts"]) - origin["y"]) * count, r["ux"], "nan", r["ucx"], r["uy"], "nan", r["ucy"],
+                        r["tick_x"], r["tick_y"]])
+    d1 = cmp["model"]["max_difference_counts"]
+    worst = max(abs(d1["x"]), abs(d1["y"]))
+    summary = dict(mode="lockstep", transport="can-lockstep, CiA 402 drives", compensator=args.compensator,
+                   radius_mm=args.radius_mm, feed_mm_per_min=args.feed, wall_s=round(can_s, 1), axisctl=rep,
+                   in_process=cmp, checked="model",
+                   max_difference_counts=round(worst, 3), within=worst <= args.max_difference)
+    with open(os.path.join(args.out, "hil_track.json"), "w") as f:
+        json.dump(summary, f, indent=1)
+    g = {f"{gl['angle_deg']}": round(gl["height_m"] / count, 1) for gl in rep.get("glitches", [])}
+    print(f"hil track: circle r {args.radius_mm:g} mm, {args.feed:g} mm/min, {args.compensator}, over CAN in "
+          f"lock-step through the CiA 402 drives ({can_s:.1f} s wall, {rep['samples']} samples)")
+    print(f"  streams started on tick {rep['first_stream_tick']['x']} (x) and {rep['first_stream_tick']['y']} (y) "
+          f"after the releasing SYNC, MOTION ticks {rep['first_stream_motion_tick']['x']} and "
+          f"{rep['first_stream_motion_tick']['y']}: {'the same tick' if rep['same_start_tick'] else 'NOT the same'}")
+    print(f"  circularity {rep['circularity_m'] / count:.1f} counts, max glitch {rep['max_glitch_m'] / count:.1f} "
+          f"counts (per reversal, deg: counts {g}), RMS contour error {rep['rms_contour_error_m'] / count:.2f}, "
+          f"max {rep['max_contour_error_m'] / count:.2f} counts")
+    for k, v in cmp.items():
+        print(f"  vs axis-sim track {v['options'] or '(no delay, exact torque)'}{' (checked)' if k == 'model' else ''}: "
+              f"circularity {v['circularity_counts']:.1f}, "
+              f"max glitch {v['max_glitch_counts']:.1f} counts; per-tick difference max x "
+              f"{v['max_difference_counts']['x']:+.3f} (tick {v['at_tick']['x']}), y "
+              f"{v['max_difference_counts']['y']:+.3f} (tick {v['at_tick']['y']}) counts over {v['ticks_compared']} "
+              f"ticks")
+    if not args.no_plot:  # track_plot.py takes axisctl's report (axis-sim track's fields)
+        rep_file = os.path.join(args.out, "hil_track_report.json")
+        with open(rep_file, "w") as f:  # the title's words: what ran
+            json.dump(dict(rep, plant="XY stage (sim-drive, CiA 402)", numeric="CAN lock-step"), f)
+        subprocess.run([sys.executable, os.path.join(ROOT, "tools", "plot", "track_plot.py"), "--csv", plot_csv,
+                        "--json", rep_file, "--out", os.path.join(args.out, "hil_track.png")], check=False)
+    ok = summary["within"] and rep["same_start_tick"]
+    print(f"hil track: {'ok' if ok else 'FAILED'}: max per-tick difference {worst:.3f} counts (limit "
+          f"{args.max_difference:g}); output in {args.out}")
+    return 0 if ok else 1
 
 
 def metrics(label, axis, node, start, target, rows):

@@ -6,10 +6,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
+#include <stdexcept>
 #include <string_view>
 
 // axis-sim's parameter table (set_parameter, parameter_help): the same names, units and defaults.
 #include "../axis_sim/options.hpp"
+#include "../axis_sim/track_run.hpp"
 
 namespace sim_drive {
 namespace {
@@ -76,6 +78,7 @@ constexpr const char* kValuedOptions[] = {
     "refuse-mode-10",
     "log",
     "stats-json",
+    "stage-axis",
 };
 
 bool is_valued_option(std::string_view name) {
@@ -198,6 +201,10 @@ void print_help() {
   }
   std::printf(
       "\n"
+      "  --stage-axis AXIS             x | y: that axis of the XY stage (sim_hal/xy_stage.hpp) with exactly the\n"
+      "                                plant (mass, friction, encoder) `axis-sim track` and `axisd --stage-axis`\n"
+      "                                give it, instead of the plant parameters above (not with them)\n"
+      "\n"
       "fault injection at start (and at run time through stdin, below):\n"
       "  --no-heartbeat                send no heartbeat (the boot-up message is still sent)\n"
       "  --fault-after-syncs N         after the N-th SYNC raise a drive fault: state fault, statusword bit 3,\n"
@@ -243,6 +250,7 @@ const char* command_help() {
 
 bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
   help = false;
+  bool plant_given = false;
   for (int i = 1; i < argc; ++i) {
     std::string name = argv[i];
     std::string value;
@@ -369,13 +377,35 @@ bool parse(int argc, char** argv, Options& o, std::string& error, bool& help) {
       o.log = value;
     } else if (name == "stats-json") {
       o.stats_json = value;
+    } else if (name == "stage-axis") {
+      if (value != "x" && value != "y") {
+        error = "--stage-axis must be x or y";
+        return false;
+      }
+      o.stage_axis = value;
     } else if (is_plant_parameter(name)) {
+      plant_given = true;
       if (auto err = axis_sim::set_parameter(o.sim, name, value); !err.empty()) {
         error = "--" + err;
         return false;
       }
     } else {
       error = "unknown option --" + name + " (see sim-drive --help)";
+      return false;
+    }
+  }
+  if (!o.stage_axis.empty()) {
+    if (plant_given) {
+      error = "--stage-axis is the XY stage axis's plant: not with the plant parameters";
+      return false;
+    }
+    try {
+      const axis_sim::StageAxisSetup s = axis_sim::stage_axis_setup(axis_sim::TrackConfig{}, o.stage_axis[0]);
+      o.stage_plant = s.plant;
+      o.stage_model = s.model;
+      o.sim.encoder_resolution_m = s.drive.metres_per_count;
+    } catch (const std::invalid_argument& e) {
+      error = std::string("--stage-axis: ") + e.what();
       return false;
     }
   }
@@ -400,9 +430,9 @@ sim_hal::Cia402DriveConfig to_config(const Options& o) {
   c.period_us = o.period_us;
   c.time_base = o.lockstep ? sim_hal::TimeBase::sync_count : sim_hal::TimeBase::caller;
   c.watch_sync = !o.lockstep;  // lock-step: the host pauses SYNCs at will, no lost master
-  c.plant = o.sim.plant;
+  c.plant = o.stage_axis.empty() ? o.sim.plant : o.stage_plant;
   c.plant.Kt = 1.0;  // the drive applies a force: the command is in N
-  c.plant_model = axis_sim::plant_model(o.sim);
+  c.plant_model = o.stage_axis.empty() ? axis_sim::plant_model(o.sim) : o.stage_model;
   c.metres_per_count = o.sim.encoder_resolution_m;
   c.initial_position_m = o.initial_position_m;
   c.rated_torque_mN = o.rated_torque_mN;

@@ -26,6 +26,11 @@ struct Options {
   int poll_budget = 256;
   // The plant and the encoder: axis-sim's parameters (names, units, defaults).
   axis_sim::SimConfig sim;
+  // "x" or "y": that axis of the XY stage (sim_hal::xy_stage_plants) with the plant `axis-sim track` and
+  // `axisd --stage-axis` give it (tools/axis_sim/track_run.hpp stage_axis_setup), instead of `sim`'s plant.
+  std::string stage_axis;
+  sim_hal::PlantParams stage_plant{};  // set by parse() for --stage-axis
+  sim_hal::PlantModelParams stage_model{};
   // Objects' power-on values.
   std::uint32_t rated_torque_mN = 10000;
   std::uint16_t max_torque_permille = 10000;
