@@ -10,7 +10,18 @@
 
 namespace firmware::axis {
 
-template <typename N, bool kDelayed>
+// The sliding bracket's Table 1 (feedforward.hpp), out of line.
+template <typename N>
+[[gnu::noinline]] typename N::Value sliding_bracket(const LawConfig<N>& c, typename N::Value u_f, int u_sign,
+                                                    int v_sign, typename N::Value v_ref) noexcept {
+  if (v_sign > 0 && v_ref > c.slide_speed_cpw) return u_sign > 0 ? c.slide_fo_pos : c.slide_fu_pos;
+  if (v_sign < 0 && v_ref < -c.slide_speed_cpw) return u_sign < 0 ? -c.slide_fo_neg : -c.slide_fu_neg;
+  return u_f;
+}
+
+// kSlide: with the sliding bracket (LawConfig::slide_on), for the tests; the axis applies it to the law's output
+// (axis_feedforward.cpp), the same result.
+template <typename N, bool kDelayed, bool kSlide = false>
 constexpr LawOutput<typename N::Value> control_law_ff(const LawConfig<N>& c, control::Compensator<N>& compensator,
                                                       std::int32_t error_counts, typename N::Value velocity_cpw,
                                                       int v_sign, const LawReference<typename N::Value>& ref) noexcept {
@@ -35,13 +46,7 @@ constexpr LawOutput<typename N::Value> control_law_ff(const LawConfig<N>& c, con
   }
   // The sliding bracket: the compensator still runs (its state follows the axis), Table 1 takes the narrow bracket
   // about f_hat while the reference is fast and the axis moves its way (Eq. 4's rows 1, 2, 4, 5).
-  if (c.slide_on && v_sign != 0) [[unlikely]] {
-    if (v_sign > 0 && ref.velocity_cpw > c.slide_speed_cpw) {
-      o.u_f = o.u_sign > 0 ? c.slide_fo_pos : c.slide_fu_pos;
-    } else if (v_sign < 0 && ref.velocity_cpw < -c.slide_speed_cpw) {
-      o.u_f = o.u_sign < 0 ? -c.slide_fo_neg : -c.slide_fu_neg;
-    }
-  }
+  if constexpr (kSlide) o.u_f = sliding_bracket(c, o.u_f, o.u_sign, v_sign, ref.velocity_cpw);
   o.u_c = control::add_clamped(u_total, o.u_f, c.neg_torque_limit, c.torque_limit);
   o.saturated = !(o.u_c == u_total + o.u_f);
   return o;
