@@ -183,3 +183,50 @@ TEST_CASE("feed-forward: the sliding bracket runs Table 1 with f_hat +- m only w
   p.feedforward.sliding_speed_mps = 0.002F;
   CHECK(axis::validate(p) == axis::ParamError::ok);
 }
+
+TEST_CASE("feed-forward: on the axis, the sliding bracket replaces Table 1's force while the reference is fast",
+          "[feedforward]") {
+  for (int numeric = 0; numeric < 2; ++numeric) {
+    fakes::FakeDrive d;
+    axis::AxisParams p;
+    p.compensator.kind = control::CompensatorKind::proposed;
+    p.compensator.fo_pos = p.compensator.fo_neg = 19.5F;
+    p.compensator.fu_pos = p.compensator.fu_neg = 5.0F;
+    p.compensator.conventional_f_pos = p.compensator.conventional_f_neg = 10.0F;
+    p.feedforward.enabled = true;
+    p.feedforward.inertia_kg = 2.0F;
+    p.feedforward.viscous_Nspm = 1.0F;
+    p.feedforward.sliding_bracket_N = 0.5F;
+    p.feedforward.sliding_speed_mps = 0.002F;
+    int narrow = 0, wide = 0, other = 0;
+    auto run = [&](auto& a) {
+      REQUIRE(a.configure(p) == axis::ParamError::ok);
+      a.enable();
+      a.tick();
+      for (int k = 0; k < 400; ++k) {
+        // A ramp at 10 mm/s (10 counts per tick) after 100 ticks at rest.
+        const bool moving = k >= 100;
+        a.set_reference(moving ? 10 * (k - 100) : 0, moving ? 10000.0F : 0.0F, 0.0F);
+        a.tick();
+        const auto& t = a.telemetry();
+        const float f = t.law.u_f;
+        if (moving && t.v_sign > 0 && k > 110) {
+          (std::fabs(f - (t.law.u_sign > 0 ? 10.5F : 9.5F)) < 1e-3F ? narrow : other)++;
+        } else if (t.v_sign > 0 && !moving) {
+          wide++;
+        }
+        d.advance(1e-3);
+      }
+    };
+    if (numeric == 0) {
+      axis::BasicAxis<FloatNumeric> a(d);
+      run(a);
+    } else {
+      axis::BasicAxis<FixedNumeric> a(d);
+      run(a);
+    }
+    INFO("numeric " << numeric);
+    CHECK(narrow > 250);  // every fast, sliding tick takes f_hat +- m
+    CHECK(other == 0);
+  }
+}
