@@ -313,17 +313,8 @@ int track(const Invocation& inv, Client& client) {
   };
   res.measure_begin = index_of(path.measure_from_s());
   res.measure_end = std::min(res.t.size(), index_of(path.measure_to_s()) + 1);
-  const auto slice = [&](const std::vector<double>& v) {
-    return std::vector<double>(v.begin() + static_cast<long>(res.measure_begin),
-                               v.begin() + static_cast<long>(res.measure_end));
-  };
-  const auto xs = slice(res.x.pos_m), ys = slice(res.y.pos_m);
-  if (xs.size() < 4) throw Failure(kExitTimeout, "too few samples in the measured part of the path");
-  if (tc.path.kind == "circle") {
-    res.circle = axis_sim::circle_report(xs, ys, path.centre_x_m(), path.centre_y_m(), tc.path.radius_m, tc.path.ccw);
-    res.contour = {res.circle.rms_contour_error_m, res.circle.max_contour_error_m};
-  } else {
-    res.contour = axis_sim::contour_error(xs, ys, slice(res.x.ref_m), slice(res.y.ref_m), 300);
+  if (!axis_sim::report_measured(res, path, tc.path)) {
+    throw Failure(kExitTimeout, "too few samples in the measured part of the path");
   }
   res.fault_x = ax.last_status.fault;
   res.fault_y = ay.last_status.fault;

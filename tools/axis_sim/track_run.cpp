@@ -176,17 +176,7 @@ TrackResult run_with(const TrackConfig& tc) {
   };
   res.measure_begin = index_of(path.measure_from_s());
   res.measure_end = std::min(res.t.size(), index_of(path.measure_to_s()) + 1);
-  const auto slice = [&](const std::vector<double>& v) {
-    return std::vector<double>(v.begin() + static_cast<long>(res.measure_begin),
-                               v.begin() + static_cast<long>(res.measure_end));
-  };
-  const auto xs = slice(res.x.pos_m), ys = slice(res.y.pos_m);
-  if (tc.path.kind == "circle") {
-    res.circle = circle_report(xs, ys, path.centre_x_m(), path.centre_y_m(), tc.path.radius_m, tc.path.ccw);
-    res.contour = {res.circle.rms_contour_error_m, res.circle.max_contour_error_m};
-  } else {
-    res.contour = contour_error(xs, ys, slice(res.x.ref_m), slice(res.y.ref_m), 300);
-  }
+  (void)report_measured(res, path, tc.path);
   res.fault_x = static_cast<int>(rx.axis->fault());
   res.fault_y = static_cast<int>(ry.axis->fault());
   res.stream_x = rx.stream.counters();
@@ -215,6 +205,22 @@ int can_velocity_shift_for(double max_velocity_cps) {
   int k = 0;
   while (k < 15 && std::fabs(max_velocity_cps) / std::ldexp(1.0, k) > 32767.0) k++;
   return k;
+}
+
+bool report_measured(TrackResult& res, const Path& path, const PathSpec& spec) {
+  if (res.measure_end < res.measure_begin + 4 || res.measure_end > res.x.pos_m.size()) return false;
+  const auto slice = [&](const std::vector<double>& v) {
+    return std::vector<double>(v.begin() + static_cast<long>(res.measure_begin),
+                               v.begin() + static_cast<long>(res.measure_end));
+  };
+  const auto xs = slice(res.x.pos_m), ys = slice(res.y.pos_m);
+  if (spec.kind == "circle") {
+    res.circle = circle_report(xs, ys, path.centre_x_m(), path.centre_y_m(), spec.radius_m, spec.ccw);
+    res.contour = {res.circle.rms_contour_error_m, res.circle.max_contour_error_m};
+  } else {
+    res.contour = contour_error(xs, ys, slice(res.x.ref_m), slice(res.y.ref_m), 300);
+  }
+  return true;
 }
 
 TrackResult run_track(const TrackConfig& cfg) {

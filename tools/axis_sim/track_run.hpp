@@ -75,5 +75,8 @@ struct TrackResult {
 
 // Throws std::invalid_argument with a message naming the bad setting.
 TrackResult run_track(const TrackConfig& cfg);
+// The report (circle, or contour error) on the samples [res.measure_begin, res.measure_end) of res.x, res.y: the one
+// computation for axis-sim track and axisctl track. false: fewer than 4 samples there (nothing computed).
+bool report_measured(TrackResult& res, const Path& path, const PathSpec& spec);
 
 }  // namespace axis_sim
