@@ -391,3 +391,25 @@ TEST_CASE("setpoint stream: velocities without accelerations give each segment t
     CHECK(r.accel_cps2 == Approx(expected).epsilon(1e-5));
   }
 }
+
+TEST_CASE("setpoint stream: the counters are the current stream's", "[stream]") {
+  SetpointStream<16> s;
+  StreamConfig c;
+  c.start_tick = 1;
+  REQUIRE(s.begin(c) == StreamPush::ok);
+  StreamSetpoint p;
+  REQUIRE(s.push(p) == StreamPush::ok);
+  p.sequence = 5;
+  CHECK(s.push(p) == StreamPush::gap);
+  for (std::uint32_t t = 1; t <= 3; ++t) (void)s.step(t);  // one setpoint and no second: an underrun
+  CHECK(s.counters().accepted == 1);
+  CHECK(s.counters().gaps == 1);
+  CHECK(s.counters().underruns == 1);
+  c.start_tick = 10;
+  REQUIRE(s.begin(c) == StreamPush::ok);
+  CHECK(s.counters().accepted == 0);  // the push side's from the begin()
+  CHECK(s.counters().gaps == 0);
+  CHECK(s.counters().underruns == 1);  // the tick's until it starts the new stream
+  (void)s.step(4);
+  CHECK(s.counters().underruns == 0);
+}

@@ -129,6 +129,8 @@ class SetpointStream {
     ended_ = false;
     pending_ = 0;
     seen_held_ = held_epoch_.load(std::memory_order_acquire);
+    // The counters are the stream's: the push side's from here, the tick's when it starts this stream.
+    for (auto* n : {&accepted_, &invalid_, &overruns_, &gaps_, &late_}) n->store(0, std::memory_order_relaxed);
     return StreamPush::ok;
   }
 
@@ -232,6 +234,8 @@ class SetpointStream {
       const Item* front = peek();
       if (front != nullptr && front->start) {  // a new stream: ends a finish or a hold
         period_ = front->period_ticks;
+        underruns_.store(0, std::memory_order_relaxed);  // this stream's from here (the tick is their only writer)
+        timeouts_.store(0, std::memory_order_relaxed);
         inv_period_ = 1.0F / static_cast<float>(period_);
         start_tick_ = front->start_tick;
         timeout_ticks_ = front->timeout_ticks;
@@ -311,7 +315,8 @@ class SetpointStream {
   }
 
   [[nodiscard]] StreamState state() const noexcept { return state_; }  // the tick's view
-  // Either context (each counter exact, read at slightly different times).
+  // Either context (each counter exact, read at slightly different times). Per stream: the push side's since the last
+  // begin(), the tick's (underruns, timeouts) since the tick started the stream it runs.
   [[nodiscard]] StreamCounters counters() const noexcept {
     StreamCounters c;
     c.accepted = accepted_.load(std::memory_order_relaxed);
