@@ -10,8 +10,8 @@
 //                 rest there).
 //   STREAM_ABORT  host -> axis, DLC 0: the stream stops at once; the reference holds where it was.
 //   STREAM_STATUS axis -> host, DLC 8: state u8, accepted u16 (wraps), underruns, gaps, late, overruns, invalid u8
-//                 (each saturated at 255), the current stream's: with every STATUS while a stream is armed, running or held, and once
-//                 when it finishes.
+//                 (each saturated at 255), the current stream's: with every STATUS while a stream is armed, running
+//                 or held, and once when it finishes.
 #pragma once
 
 #include <cstdint>
