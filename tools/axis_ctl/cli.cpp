@@ -192,7 +192,9 @@ const std::vector<CommandSpec>& commands() {
         {"corner-radius", "MM", "square: corner radius (default 5)"},
         {"path-csv", "FILE", "csv: rows t,x,y (s, m, m), sent as positions only"},
         {"stream-rate", "HZ", "setpoints per second, dividing the node's control rate (default 1000)"},
-        {"lead-periods", "N", "how many setpoint periods ahead of the tick axisctl sends (default 3 in lock-step, 28 in real time; [2, 30])"},
+        {"lead-periods", "N",
+         "how many setpoint periods ahead of the tick axisctl sends (default 3 in lock-step, 28 in real time; [2, "
+         "30])"},
         {"start-after", "TICKS", "the streams start this many ticks after the releasing SYNC (default 10)"},
         {"stream-timeout", "TICKS",
          "the hold after an underrun before the stream_timeout fault, 10..2550 in tens "
