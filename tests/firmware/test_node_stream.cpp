@@ -223,3 +223,32 @@ TEST_CASE("node stream: refusals name their reason, and every other command ends
   REQUIRE_FALSE(ss.empty());
   CHECK(ss.back().stream.state == static_cast<std::uint8_t>(axis::StreamState::armed));
 }
+
+TEST_CASE("node stream: a STREAM_BEGIN during a stream replaces it: the axis holds, then follows the new one",
+          "[node][stream]") {
+  Rig rig;
+  rig.enable();
+  const std::uint32_t t0 = rig.ax.telemetry().tick;
+  rig.send(protocol::encode_stream_begin(Rig::kNode, {t0 + 2, 1, 0, false, 0}));
+  for (int i = 0; i < 20; ++i) {  // a ramp of 10 counts per tick, without velocities
+    rig.send(protocol::encode_stream_point(Rig::kNode, {static_cast<std::uint16_t>(i), 10 * i, false, 0, false}));
+  }
+  for (int k = 0; k < 8; ++k) rig.tick();
+  const std::int32_t held = rig.ax.telemetry().target_counts;
+  CHECK(held > 0);
+  CHECK(rig.node.stream_state() == axis::StreamState::running);
+  // The new stream starts 5 ticks from now, at 1000 counts, and ends there.
+  const std::uint32_t t1 = rig.ax.telemetry().tick;
+  rig.send(protocol::encode_stream_begin(Rig::kNode, {t1 + 5, 1, 0, false, 0}));
+  rig.send(protocol::encode_stream_point(Rig::kNode, {0, 1000, false, 0, false}));
+  rig.send(protocol::encode_stream_point(Rig::kNode, {1, 1000, false, 0, true}));
+  std::vector<std::int32_t> targets;
+  for (int k = 0; k < 10; ++k) {
+    rig.tick();
+    targets.push_back(rig.ax.telemetry().target_counts);
+  }
+  // Until the new start the old stream's last reference holds (no jump, no running on); then the new one's.
+  for (int k = 0; k < 4; ++k) CHECK(targets[static_cast<std::size_t>(k)] == held);
+  CHECK(targets.back() == 1000);
+  CHECK(rig.node.stream_state() == axis::StreamState::finished);
+}
