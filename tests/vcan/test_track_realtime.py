@@ -1,5 +1,5 @@
 """axisctl track in real time (issue 14; docs/tracking.md "axisctl track"): two real-time axisd --stage-axis x|y on
-vcan0, a 2 mm circle at 2000 mm/min streamed at 1000 and 100 Hz, paced by the nodes' own ticks. Checked: exit 0 (no
+vcan0, a 2 mm circle at 2000 mm/min streamed at 200 and 100 Hz, paced by the nodes' own ticks. Checked: exit 0 (no
 refused point, no fault, no underrun: axisctl exits 2 or 5 otherwise), every point accepted, samples over the whole
 path. Printed, not checked (a VM's real-time loop): the circularity and the start tick of each axis."""
 import json
