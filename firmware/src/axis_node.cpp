@@ -429,7 +429,7 @@ void AxisNode::stream_tick(bool enabled) noexcept {
   // Numbered as the axis's ticks (MOTION's tick field): the number of the tick about to run.
   const axis::StreamReference ref = stream_.step(axis_.telemetry().tick + 1);
   const axis::StreamState st = stream_.state();
-  const bool live = st == axis::StreamState::running || st == axis::StreamState::held;
+  const bool live = axis::live(st);
   const bool applies = ref.active && enabled && (live || (st == axis::StreamState::finished && !profile_.active()));
   if (applies) {
     // Between points inside the soft limits a cubic with sent velocities can still overshoot them, and the limits
@@ -496,8 +496,7 @@ void AxisNode::send_status() noexcept {
   send(protocol::encode_motion(node_, motion()));
   // The stream's state and counters while it is live, and once when it has ended.
   const axis::StreamState st = stream_.state();
-  if (st == axis::StreamState::armed || st == axis::StreamState::running || st == axis::StreamState::held ||
-      st != stream_sent_) {
+  if (st == axis::StreamState::armed || axis::live(st) || st != stream_sent_) {
     stream_sent_ = st;
     send(protocol::encode_stream_status(node_, stream_status()));
   }
@@ -531,7 +530,7 @@ protocol::Status AxisNode::status() const noexcept {
     flags |= protocol::kFlagErrorsSuppressed;
   }
   const axis::StreamState st = stream_.state();
-  if (stream_driving_ && (st == axis::StreamState::running || st == axis::StreamState::held)) {
+  if (stream_driving_ && axis::live(st)) {
     flags |= protocol::kFlagStreamActive;
   }
   if (st == axis::StreamState::held) flags |= protocol::kFlagStreamHeld;

@@ -156,7 +156,10 @@ TEST_CASE("feed-forward: the sliding bracket runs Table 1 with f_hat +- m only w
       c.slide_fo_neg = N::value(8.5F);
       c.slide_fu_neg = N::value(7.5F);
       auto p = proposed<N>();
-      return N::to_float(axis::control_law_ff<N, false, true>(c, p, e, N::value(v), v_sign, {N::value(v_ref), {}}).u_f);
+      const axis::LawReference<typename N::Value> ref{N::value(v_ref), {}};
+      auto o = axis::control_law_ff<N, false>(c, p, e, N::value(v), v_sign, ref);
+      axis::apply_sliding_bracket(c, o, v_sign, ref);
+      return N::to_float(o.u_f);
     };
     const auto u_f = [&](int e, float v, int v_sign, float v_ref) {
       return fixed != 0 ? run(FixedNumeric{}, e, v, v_sign, v_ref) : run(FloatNumeric{}, e, v, v_sign, v_ref);

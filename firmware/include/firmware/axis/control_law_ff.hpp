@@ -10,18 +10,7 @@
 
 namespace firmware::axis {
 
-// The sliding bracket's Table 1 (feedforward.hpp), out of line.
-template <typename N>
-[[gnu::noinline]] typename N::Value sliding_bracket(const LawConfig<N>& c, typename N::Value u_f, int u_sign,
-                                                    int v_sign, typename N::Value v_ref) noexcept {
-  if (v_sign > 0 && v_ref > c.slide_speed_cpw) return u_sign > 0 ? c.slide_fo_pos : c.slide_fu_pos;
-  if (v_sign < 0 && v_ref < -c.slide_speed_cpw) return u_sign < 0 ? -c.slide_fo_neg : -c.slide_fu_neg;
-  return u_f;
-}
-
-// kSlide: with the sliding bracket (LawConfig::slide_on), for the tests; the axis applies it to the law's output
-// (axis_feedforward.cpp), the same result.
-template <typename N, bool kDelayed, bool kSlide = false>
+template <typename N, bool kDelayed>
 constexpr LawOutput<typename N::Value> control_law_ff(const LawConfig<N>& c, control::Compensator<N>& compensator,
                                                       std::int32_t error_counts, typename N::Value velocity_cpw,
                                                       int v_sign, const LawReference<typename N::Value>& ref) noexcept {
@@ -44,12 +33,30 @@ constexpr LawOutput<typename N::Value> control_law_ff(const LawConfig<N>& c, con
   } else {
     o.u_f = compensator(in);
   }
-  // The sliding bracket: the compensator still runs (its state follows the axis), Table 1 takes the narrow bracket
-  // about f_hat while the reference is fast and the axis moves its way (Eq. 4's rows 1, 2, 4, 5).
-  if constexpr (kSlide) o.u_f = sliding_bracket(c, o.u_f, o.u_sign, v_sign, ref.velocity_cpw);
   o.u_c = control::add_clamped(u_total, o.u_f, c.neg_torque_limit, c.torque_limit);
   o.saturated = !(o.u_c == u_total + o.u_f);
   return o;
+}
+
+// The sliding bracket (feedforward.hpp, LawConfig::slide_on) on control_law_ff's output, out of line: while the
+// reference is fast and the axis moves its way, Table 1's force becomes the narrow bracket about f_hat (Eq. 4's rows
+// 1, 2, 4, 5) and the command is formed again from the same u and u_ff. The compensator has run as always (its state
+// follows the axis); a second call site of it would stop the compiler inlining it into the law (docs/tracking.md).
+template <typename N>
+[[gnu::noinline]] void apply_sliding_bracket(const LawConfig<N>& c, LawOutput<typename N::Value>& o, int v_sign,
+                                             const LawReference<typename N::Value>& ref) noexcept {
+  const auto v_ref = ref.velocity_cpw;
+  if (v_sign > 0 && v_ref > c.slide_speed_cpw) {
+    o.u_f = o.u_sign > 0 ? c.slide_fo_pos : c.slide_fu_pos;
+  } else if (v_sign < 0 && v_ref < -c.slide_speed_cpw) {
+    o.u_f = o.u_sign < 0 ? -c.slide_fo_neg : -c.slide_fu_neg;
+  } else {
+    return;
+  }
+  const auto u_total =
+      o.u + (control::mul(c.kv_ff_per_cpw, ref.velocity_cpw) + control::mul(c.ka_ff_per_cpt2, ref.accel_cpt2));
+  o.u_c = control::add_clamped(u_total, o.u_f, c.neg_torque_limit, c.torque_limit);
+  o.saturated = !(o.u_c == u_total + o.u_f);
 }
 
 }  // namespace firmware::axis

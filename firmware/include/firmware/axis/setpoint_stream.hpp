@@ -60,6 +60,9 @@ struct StreamConfig {
 
 enum class StreamPush : std::uint8_t { ok = 0, not_started, invalid, overrun, gap, late, after_end };
 enum class StreamState : std::uint8_t { idle = 0, armed, running, finished, held };
+// Running, or holding after an underrun: the states in which the stream, not the axis's own target, leads.
+constexpr bool live(StreamState s) noexcept { return s == StreamState::running || s == StreamState::held; }
+
 // Their values travel on the wire (ERROR stream_refused's detail, STREAM_STATUS's state: docs/protocol.md).
 constexpr const char* to_string(StreamPush p) noexcept {
   switch (p) {
